@@ -1,0 +1,53 @@
+# quadftc-pyomo: every target creates .venv and installs the package when missing.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.installed-bench
+PYTEST_ARGS ?=
+
+.PHONY: all venv test test-all lint reproduce figures claims timings diagnose validate clean help
+
+help:
+	@echo "make reproduce  - run the paper's scenario and regenerate results/ (figures, claims.md)"
+	@echo "make test       - fast test suite (creates .venv and installs the package)"
+	@echo "make test-all   - all tests, including the slow closed-loop ones"
+	@echo "make lint       - ruff"
+	@echo "make timings    - solver-timing benchmark (results/timings.md)"
+	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
+
+test-all: $(STAMP)
+	$(PY) -m pytest -q $(PYTEST_ARGS)
+
+lint: $(STAMP)
+	$(PY) -m ruff check quadftc_pyomo tests
+
+validate: $(STAMP)
+	$(PY) -m quadftc_pyomo validate scenarios/*.yaml
+
+diagnose: $(STAMP)
+	$(PY) -m quadftc_pyomo diagnose
+
+reproduce: $(STAMP)
+	$(PY) -m quadftc_pyomo.reproduce --out results
+
+$(BENCH_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,bench]'
+	touch $(BENCH_STAMP)
+
+timings: $(BENCH_STAMP)
+	$(PY) -m quadftc_pyomo bench --scenario scenarios/alpha_change.yaml --out results
+
+clean:
+	rm -rf $(VENV) .pytest_cache build *.egg-info

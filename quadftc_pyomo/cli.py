@@ -1,0 +1,95 @@
+"""Command line: ``python -m quadftc_pyomo {validate,run,diagnose,bench} ...``.
+
+Each sub-command lives in the module of its block; this file only parses
+arguments and turns :class:`~quadftc_pyomo.errors.UserError` into a one-line
+message and a non-zero exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import UserError
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+
+    for path in args.files:
+        sc = load_scenario(path)
+        print(f"{path}: ok ({sc.name}, {sc.duration:g} s, {len(sc.faults)} fault event(s))")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .runner import run_cli
+
+    return run_cli(args)
+
+
+def _cmd_diagnose(args: argparse.Namespace) -> int:
+    from .nmpc.diagnose import diagnose_cli
+
+    return diagnose_cli(args)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import bench_cli
+
+    return bench_cli(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the package's command line."""
+    parser = argparse.ArgumentParser(
+        prog="python -m quadftc_pyomo",
+        description="Hierarchical FTC of a quadcopter under a stuck rotor (Pyomo + IPOPT).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("validate", help="check scenario files against the schema")
+    p.add_argument("files", nargs="+", help="scenario YAML file(s)")
+    p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("run", help="run a scenario in closed loop and write its results")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--out", default=None, help="output folder (default results/<scenario name>/)")
+    p.add_argument(
+        "--solver",
+        choices=("persistent", "rebuild"),
+        default=None,
+        help="NMPC solve path (default: the scenario's, else persistent)",
+    )
+    p.add_argument("--duration", type=float, default=None, help="override the run length [s]")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("diagnose", help="IDAES structural diagnostics of both NMPC models")
+    p.add_argument("--scenario", default=None, help="take the NMPC settings from this scenario")
+    p.set_defaults(func=_cmd_diagnose)
+
+    p = sub.add_parser("bench", help="solver-timing benchmark against the paper")
+    p.add_argument("--scenario", default="scenarios/alpha_change.yaml")
+    p.add_argument("--out", default="results")
+    p.add_argument("--quick", action="store_true", help="short sequence, for tests")
+    p.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

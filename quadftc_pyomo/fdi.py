@@ -1,0 +1,439 @@
+"""Fault diagnosis module of Fig. 2 (paper Sec. 3.2, (29)-(44)) and its mode logic.
+
+Plain numpy. Squared rotor speeds are in rpm^2, torques in N m, body rates in
+rad/s, times in s. Rotor indices are 1-based as in the paper.
+
+Blocks, in the order of Fig. 2:
+
+* :data:`W_FDI` -- the normalisation matrix (30). It is *not* W(eta) of (4).
+* :class:`FDI` -- torque observer (32), normalisation (33), desired normalised
+  torque (31), residual (34), detection (41)-(42), isolation (Table 1,
+  :func:`isolate`) and stuck-speed estimate (43) (:func:`estimate_stuck_speed_sq`).
+* :class:`ModeManager` -- turns FDI samples (every Delta_FDI) into mode changes
+  applied at control steps (Proposition 2, cases 2a and 2b, and a switch of the
+  faulty rotor).
+
+Decisions: docs/fdi.md (D8 time alignment, D9 isolation rule, D10 mode logic).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import ROTORS, QuadParams
+
+log = logging.getLogger(__name__)
+
+W_FDI = np.array(
+    [
+        [0.0, -1.0, 0.0, 1.0],
+        [-1.0, 0.0, 1.0, 0.0],
+        [-1.0, 1.0, -1.0, 1.0],
+    ]
+)  # (30)
+"""Normalisation matrix (30), shape (3, 4): normalised torques = W_FDI @ Omega^2.
+
+Equal to ``diag(1/(L K_T), 1/(L K_T), 1/b) @ M[1:, :]`` with M of (6).
+"""
+
+ZERO_RATIO = 0.5
+"""Isolation threshold (D9): an entry of d is "zero" if |d_k| <= ZERO_RATIO * max_k |d_k|."""
+
+DT_TOL = 1e-3
+"""Relative tolerance on the spacing of FDI samples (D8)."""
+
+
+# ------------------------------------------------------------------ FDI output
+@dataclass(frozen=True)
+class FDIOutput:
+    """One FDI sample, computed at time ``t`` over the interval (t - Delta_FDI, t].
+
+    Attributes
+    ----------
+    t : float
+        Sample time [s].
+    tau_p : ndarray, shape (3,)
+        Observer estimate (32) [N m]; NaN on a first sample without a previous rate.
+    tau_p_norm : ndarray, shape (3,)
+        Normalised estimate (33) [rpm^2].
+    tau_d_norm : ndarray, shape (3,)
+        Desired normalised torque (31) from the references sent over the interval [rpm^2].
+    d : ndarray, shape (3,)
+        Residual (34) [rpm^2].
+    norm_d : float
+        ||d|| [rpm^2].
+    detected : bool
+        ||d|| > gamma (41).
+    rotor : int or None
+        Rotor isolated by Table 1 (1..4); None if not detected or the pattern is
+        inconsistent (D9).
+    Omega_alpha_sq : float or None
+        Stuck-speed estimate (43) for ``rotor`` [rpm^2]; None when ``rotor`` is None.
+    """
+
+    t: float
+    tau_p: np.ndarray
+    tau_p_norm: np.ndarray
+    tau_d_norm: np.ndarray
+    d: np.ndarray
+    norm_d: float
+    detected: bool
+    rotor: int | None
+    Omega_alpha_sq: float | None
+
+
+# ------------------------------------------------------------ pure functions
+def isolate(d: np.ndarray, zero_ratio: float = ZERO_RATIO) -> int | None:
+    """Stuck rotor from the signs of the residual, Table 1 (D9).
+
+    Table 1 is ``d = W_i Delta Omega_i^2`` with W_i the i-th column of (30):
+    exactly one of (d1, d2) is zero and the other has the magnitude of d3.
+    Each entry is classed as "zero" if ``|d_k| <= zero_ratio * max|d|``
+    (ties included), else by its sign. Consistent patterns:
+
+    ======== ==================== =========
+    zero     relation             rotor
+    ======== ==================== =========
+    d1       sign d2 == sign d3   1
+    d2       sign d1 != sign d3   2
+    d1       sign d2 != sign d3   3
+    d2       sign d1 == sign d3   4
+    ======== ==================== =========
+
+    Any other pattern (d1 and d2 both zero or both non-zero, which includes
+    |d1| == |d2|; d3 zero; d == 0) is inconsistent and returns None.
+
+    Parameters
+    ----------
+    d : array_like, shape (3,)
+        Residual (34) [rpm^2].
+    zero_ratio : float
+        Relative size below which an entry counts as zero, in (0, 1).
+
+    Returns
+    -------
+    int or None
+        Rotor 1..4, or None if the pattern is inconsistent.
+    """
+    d = np.asarray(d, dtype=float).reshape(3)
+    if not np.all(np.isfinite(d)):
+        return None
+    a = float(np.max(np.abs(d)))
+    if a == 0.0:
+        return None
+    zero = np.abs(d) <= zero_ratio * a
+    if zero[2] or zero[0] == zero[1]:
+        return None  # d3 must be non-zero, exactly one of d1, d2 zero
+    same = bool(np.sign(d[1] if zero[0] else d[0]) == np.sign(d[2]))
+    if zero[0]:  # columns 1, 3 of (30): (0, -1, -1), (0, 1, -1)
+        return 1 if same else 3
+    return 4 if same else 2  # columns 2, 4 of (30): (-1, 0, 1), (1, 0, 1)
+
+
+def estimate_stuck_speed_sq(i: int, d: np.ndarray, ref_sq_i: float, Omega_max_sq: float) -> float:
+    """Squared stuck speed of rotor ``i`` by (43), clipped to [0, Omega_max^2].
+
+    Parameters
+    ----------
+    i : int
+        Stuck rotor, 1..4 (1-based in (-1)^i).
+    d : array_like, shape (3,)
+        Residual (34) [rpm^2].
+    ref_sq_i : float
+        Squared reference sent to rotor i over the interval of ``d`` [rpm^2]:
+        Omega_{i,r}^2 in case 2a, the current estimate Omega_{i,alpha_w}^2 in case 2b.
+    Omega_max_sq : float
+        Omega_max^2 [rpm^2].
+
+    Returns
+    -------
+    float
+        Omega_{i,alpha}^2 [rpm^2].
+    """
+    if i not in ROTORS:
+        raise ValueError(f"rotor index must be one of 1, 2, 3, 4, got {i!r}")
+    est = (-1.0) ** i * float(np.asarray(d, dtype=float)[2]) + float(ref_sq_i)  # (43), (44)
+    return float(min(max(est, 0.0), Omega_max_sq))
+
+
+# ------------------------------------------------------------------ FDI block
+class FDI:
+    """Torque observer, residual, detection, isolation and estimation of Fig. 2.
+
+    Call :meth:`update` once per FDI period with the body rates measured at the
+    end of the period and the squared references applied *during* it (D8).
+
+    Parameters
+    ----------
+    params : QuadParams
+        J, L, K_T, b, Omega_max.
+    dt_fdi : float
+        Delta_FDI of (32) [s].
+    beta : float
+        Threshold ratio of (42), in (0, 1).
+    omega0 : array_like, shape (3,), optional
+        Body rates at the start of the first interval [rad/s]. Without it the
+        first sample has no backward difference and returns NaN (not detected).
+
+    Attributes
+    ----------
+    gamma : float
+        Detection threshold sqrt(2) beta Omega_max^2 (42) [rpm^2].
+    """
+
+    def __init__(
+        self,
+        params: QuadParams,
+        dt_fdi: float,
+        beta: float = 1e-2,
+        omega0: np.ndarray | None = None,
+    ) -> None:
+        if not dt_fdi > 0.0:
+            raise ValueError(f"dt_fdi must be > 0, got {dt_fdi!r}")
+        if not 0.0 < beta < 1.0:
+            raise ValueError(f"beta must be in (0, 1), got {beta!r}")
+        self.params = params
+        self.dt_fdi = float(dt_fdi)
+        self.beta = float(beta)
+        self.gamma = math.sqrt(2.0) * self.beta * params.Omega_max_sq  # (42)
+        self._J = params.J
+        lkt = params.L * params.K_T
+        self._norm = np.array([1.0 / lkt, 1.0 / lkt, 1.0 / params.b])  # (33)
+        self._omega_prev = None if omega0 is None else _vec(omega0, 3, "omega0")
+        self._t_prev: float | None = None
+
+    def update(self, t: float, omega: np.ndarray, speeds_ref_sq: np.ndarray) -> FDIOutput:
+        """Process one FDI sample.
+
+        Parameters
+        ----------
+        t : float
+            Time at which ``omega`` is measured, the end of the interval [s].
+        omega : array_like, shape (3,)
+            Measured body rates omega(k) [rad/s].
+        speeds_ref_sq : array_like, shape (4,)
+            Squared rotor references actually sent (clipped) over
+            (t - dt_fdi, t] [rpm^2]. Under fault of rotor i, entry i is the
+            current estimate Omega_{i,alpha_w}^2 (24).
+
+        Returns
+        -------
+        FDIOutput
+        """
+        t = float(t)
+        w = _vec(omega, 3, "omega")
+        ref_sq = _vec(speeds_ref_sq, 4, "speeds_ref_sq")
+        if self._t_prev is not None:
+            step = t - self._t_prev
+            if abs(step - self.dt_fdi) > DT_TOL * self.dt_fdi:
+                raise ValueError(
+                    f"FDI samples must be dt_fdi = {self.dt_fdi} s apart; got {step} s at t = {t}"
+                )
+        tau_d_norm = W_FDI @ ref_sq  # (31)
+        if self._omega_prev is None:
+            nan3 = np.full(3, np.nan)
+            out = FDIOutput(t, nan3, nan3.copy(), tau_d_norm, nan3.copy(), math.nan,
+                            False, None, None)
+        else:
+            Jw = self._J @ w
+            tau_p = self._J @ (w - self._omega_prev) / self.dt_fdi + np.cross(w, Jw)  # (32)
+            tau_p_norm = self._norm * tau_p  # (33)
+            d = tau_p_norm - tau_d_norm  # (34)
+            norm_d = float(np.linalg.norm(d))
+            detected = norm_d > self.gamma  # (41)
+            rotor = isolate(d) if detected else None  # Table 1
+            est = (
+                None
+                if rotor is None
+                else estimate_stuck_speed_sq(rotor, d, ref_sq[rotor - 1], self.params.Omega_max_sq)
+            )  # (43)
+            out = FDIOutput(t, tau_p, tau_p_norm, tau_d_norm, d, norm_d, detected, rotor, est)
+        self._omega_prev = w
+        self._t_prev = t
+        return out
+
+
+def _vec(x: np.ndarray, n: int, name: str) -> np.ndarray:
+    v = np.array(x, dtype=float).reshape(-1)
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be {n} finite numbers, got {x!r}")
+    return v
+
+
+# ------------------------------------------------------------------ mode logic
+@dataclass(frozen=True)
+class Mode:
+    """Controller mode: healthy (``rotor is None``) or fault of ``rotor`` stuck.
+
+    Attributes
+    ----------
+    rotor : int or None
+        Stuck rotor 1..4, None when healthy.
+    Omega_alpha_sq : float or None
+        Estimated squared stuck speed used by the fault NMPC (28) and (24) [rpm^2].
+    """
+
+    rotor: int | None = None
+    Omega_alpha_sq: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.rotor is None:
+            if self.Omega_alpha_sq is not None:
+                raise ValueError("a healthy Mode has no Omega_alpha_sq")
+        elif self.rotor not in ROTORS or self.Omega_alpha_sq is None:
+            raise ValueError(
+                f"fault Mode needs rotor in 1..4 and Omega_alpha_sq, got {self!r}"
+            )
+
+    @property
+    def is_fault(self) -> bool:
+        """True in a fault mode."""
+        return self.rotor is not None
+
+
+@dataclass(frozen=True)
+class DetectionEvent:
+    """One reconfiguration of the controller (D10).
+
+    Attributes
+    ----------
+    t_detect : float
+        First FDI sample over the threshold for this event [s].
+    t_applied : float
+        Control step at which the controller reconfigured [s].
+    rotor : int
+        Isolated rotor, 1..4.
+    Omega_alpha_sq : float
+        Estimate (43) applied [rpm^2].
+    alpha_estimated : float
+        sqrt(Omega_alpha_sq) / Omega_max [-], comparable with alpha of (9).
+    case : str
+        "2a" (from healthy), "2b" (re-estimate, same rotor), "switch" (other rotor).
+    """
+
+    t_detect: float
+    t_applied: float
+    rotor: int
+    Omega_alpha_sq: float
+    alpha_estimated: float
+    case: str
+
+
+class ModeManager:
+    """Mode logic between the FDI (every Delta_FDI) and the controller (every Delta t).
+
+    Rules (docs/fdi.md, D10):
+
+    * :meth:`observe` every FDI sample, then :meth:`commit` at each control
+      step before the NMPC solve. Samples with ``t <= t_applied`` of the last
+      reconfiguration describe references sent before it and are ignored.
+    * ``t_detect`` of an event is the first sample of the run of detected samples
+      that led to it (a run may span control steps at which nothing was applied).
+    * A detected sample with a consistent isolation sets the *pending decision*
+      (rotor, estimate); later consistent samples before the commit overwrite it
+      (freshest estimate). A detection is latched until the commit: samples
+      below the threshold do not cancel it.
+    * :meth:`commit` applies the pending decision: case "2a" from healthy,
+      "2b" for the same rotor, "switch" for another rotor. All samples between
+      two commits make at most one event, so one fault is not counted once per
+      1 ms sample; a detection after a reconfiguration is a new event because
+      its residual reflects the new references.
+    * A detected sample without consistent isolation changes nothing; it is
+      counted in :attr:`unisolated` (number of *samples*) and logged once per
+      control step.
+
+    Parameters
+    ----------
+    params : QuadParams
+
+    Attributes
+    ----------
+    mode : Mode
+        Current mode, healthy at start.
+    events : list of DetectionEvent
+        Reconfigurations applied, in order.
+    unisolated : int
+        Number of FDI samples with ||d|| > gamma but no consistent isolation.
+    """
+
+    def __init__(self, params: QuadParams) -> None:
+        self.params = params
+        self.mode = Mode()
+        self.events: list[DetectionEvent] = []
+        self.unisolated = 0
+        self._t_applied = -math.inf
+        self._t_first: float | None = None  # first sample of the current detection run
+        self._pending: tuple[int, float] | None = None
+        self._unisolated_step = 0
+
+    def observe(self, out: FDIOutput) -> None:
+        """Take one FDI sample into account (no mode change here).
+
+        Parameters
+        ----------
+        out : FDIOutput
+        """
+        if out.t <= self._t_applied:
+            return  # stale: residual of references sent before the last reconfiguration
+        if not out.detected:
+            if self._pending is None:
+                self._t_first = None  # the run ended without a decision
+            return
+        if self._t_first is None:
+            self._t_first = out.t
+        if out.rotor is None:
+            self.unisolated += 1
+            self._unisolated_step += 1
+            return
+        assert out.Omega_alpha_sq is not None
+        self._pending = (out.rotor, out.Omega_alpha_sq)
+
+    def commit(self, t: float) -> DetectionEvent | None:
+        """Apply the pending decision at control step ``t`` [s].
+
+        Parameters
+        ----------
+        t : float
+            Time of the control step, before the NMPC solve [s].
+
+        Returns
+        -------
+        DetectionEvent or None
+            The reconfiguration applied, or None if the mode is unchanged.
+        """
+        t = float(t)
+        if self._pending is None and self._unisolated_step:
+            log.info(
+                "t = %.4f s: %d FDI samples over the threshold without consistent isolation; "
+                "mode kept (%s)", t, self._unisolated_step, self.mode,
+            )
+        event = None
+        if self._pending is not None:
+            rotor, est = self._pending
+            if not self.mode.is_fault:
+                case = "2a"
+            elif rotor == self.mode.rotor:
+                case = "2b"
+            else:
+                case = "switch"
+            assert self._t_first is not None
+            event = DetectionEvent(
+                t_detect=self._t_first,
+                t_applied=t,
+                rotor=rotor,
+                Omega_alpha_sq=est,
+                alpha_estimated=math.sqrt(est) / self.params.Omega_max,
+                case=case,
+            )
+            self.mode = Mode(rotor, est)
+            self.events.append(event)
+            self._t_applied = t
+            log.info("t = %.4f s: FDI event %s", t, event)
+            self._t_first = None
+        self._pending = None
+        self._unisolated_step = 0
+        return event

@@ -305,3 +305,12 @@ def test_mode_validation():
         Mode(None, 1.0)
     with pytest.raises(ValueError):
         Mode(2, None)
+
+
+def test_t_detect_is_start_of_the_run_that_led_to_the_event():
+    mm = ModeManager(P)
+    mm.observe(_out(DT, [1e7, 1e7, 1e7], None, None))  # inconsistent
+    mm.observe(_out(2 * DT, np.zeros(3), None, None, detected=False))  # run ends
+    mm.observe(_out(3 * DT, W_FDI[:, 0] * 2e7, 1, 1e8))
+    ev = mm.commit(10 * DT)
+    assert ev.t_detect == pytest.approx(3 * DT) and ev.rotor == 1 and mm.unisolated == 1

@@ -1,0 +1,241 @@
+"""``make reproduce``: run the paper's scenario and check the paper claim by claim.
+
+Runs ``scenarios/alpha_change.yaml`` on the persistent path (and once more on
+the rebuild path, the paper's way, for the timing claims), plus the other
+scenario files for the "various fault events" claims, then writes
+``results/claims.csv`` and ``results/claims.md`` and regenerates
+``docs/equations.md``. Every number comes from the runs' ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import UserError
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER_PERIOD_MS = 10.0  # paper Sec. 4: attitude controller at 100 Hz
+PAPER_HEALTHY_MS = 49.5  # paper Sec. 4, Fig. 7
+PAPER_FAULT_MS = 60.0  # paper Sec. 4, Fig. 7
+DETECTION_DELAY_S = 0.02  # paper Sec. 4: "within two sampling time periods"
+ALPHA_TOL = 0.01  # issue 4: estimate within 0.01 of the truth
+RMS_TARGET_M = 0.05  # issue 4: RMS position error target
+
+CLAIM_FIELDS = ("id", "claim", "paper", "reproduced", "holds", "kind", "source")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of claims.csv. ``kind`` is "timing" for machine-dependent rows."""
+
+    id: str
+    claim: str
+    paper: str
+    reproduced: str
+    holds: str  # "yes", "no" or "n/a"
+    kind: str = "result"
+    source: str = ""
+
+
+def _yes(cond: bool) -> str:
+    return "yes" if cond else "no"
+
+
+def _fmt(x, spec: str = ".4f", unit: str = "") -> str:
+    return "n/a" if x is None else f"{x:{spec}}{unit}"
+
+
+def _fault(summary: dict, k: int) -> dict | None:
+    faults = summary.get("faults", [])
+    return faults[k] if k < len(faults) else None
+
+
+def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict]) -> list[Claim]:
+    """Claims of the paper checked against the runs' summaries.
+
+    Parameters
+    ----------
+    main : dict
+        summary.json of alpha_change on the persistent path.
+    rebuild : dict or None
+        summary.json of alpha_change on the rebuild path (timing claims).
+    others : dict
+        summary.json of other scenarios, by scenario name.
+    """
+    src = "alpha_change"
+    rows: list[Claim] = []
+    fa = main.get("false_alarms")
+    rows.append(Claim(
+        "C1", "No detection during nominal operation (0-2.5 s)", "none (Fig. 4)",
+        f"{fa} detection(s); max ||d||/gamma = "
+        + _fmt(_ratio(main["fdi"].get("max_norm_d_before_fault"), main["fdi"]["gamma_rpm2"]),
+               ".3f"),
+        _yes(fa == 0), source=src))
+    f1, f2 = _fault(main, 0), _fault(main, 1)
+    for k, (f, label) in enumerate(((f1, "stuck at previous speed at 2.5 s"),
+                                    (f2, "stuck value change at 3.0 s"))):
+        delay = f["delay_s"] if f else None
+        rows.append(Claim(
+            f"C{2 + 3 * k}", f"Fault event '{label}' detected within 0.02 s",
+            "<= 0.02 s", _fmt(delay, ".3f", " s") if f and f["detected"] else "not detected",
+            _yes(delay is not None and delay <= DETECTION_DELAY_S + 1e-9), source=src))
+        rows.append(Claim(
+            f"C{3 + 3 * k}", f"Stuck rotor isolated after '{label}'", "rotor 4",
+            f"rotor {f['rotor_isolated']}" if f and f["detected"] else "not isolated",
+            _yes(bool(f) and f["rotor_isolated"] == 4), source=src))
+        paper_alpha = (0.66, 0.68)[k]
+        est = f["alpha_estimated"] if f else None
+        true = f["alpha_true"] if f else None
+        rows.append(Claim(
+            f"C{4 + 3 * k}", f"Stuck value estimated, alpha_{k + 1} (43)",
+            f"{paper_alpha:.2f}",
+            f"true {_fmt(true)}, estimated {_fmt(est)}",
+            _yes(est is not None and abs(est - true) <= ALPHA_TOL
+                 and abs(true - paper_alpha) <= ALPHA_TOL), source=src))
+    tr = main["tracking"]
+    rows.append(Claim(
+        "C8", "Trajectory tracking maintained under the faults", "converges (Fig. 6)",
+        f"outcome {main['outcome']}; RMS {_fmt(_cm(tr['rms_m']), '.2f', ' cm')}, "
+        f"max {_fmt(_cm(tr['max_m']), '.2f', ' cm')}",
+        _yes(main["outcome"] == "completed" and tr["rms_m"] is not None
+             and tr["rms_m"] < RMS_TARGET_M), source=src))
+    yaw = main.get("yaw", {})
+    rows.append(Claim(
+        "C9", "Yaw given up under fault (not controlled by (28))", "yaw uncontrolled",
+        f"max |psi| healthy {_fmt(yaw.get('max_abs_psi_healthy_deg'), '.2f', ' deg')}, "
+        f"under fault {_fmt(yaw.get('max_abs_psi_fault_deg'), '.1f', ' deg')}",
+        _yes(main["nmpc"]["faulty"]["n"] > 0), source=src))
+    rs = main.get("rotor_speeds", {})
+    rows.append(Claim(
+        "C10", "Rotor-speed references inside [0, Omega_max] (20), (25)", "yes",
+        f"[{_fmt(rs.get('ref_min_rpm'), '.0f')}, {_fmt(rs.get('ref_max_rpm'), '.0f')}] rpm; "
+        f"{main['nmpc']['healthy']['solver_failures'] + main['nmpc']['faulty']['solver_failures']}"
+        " fallback(s)",
+        _yes(bool(rs.get("refs_within_bounds"))), source=src))
+
+    # ---- timing claims (machine dependent; excluded from the regression test)
+    for cid, mode, paper_ms, label in (("T1", "healthy", PAPER_HEALTHY_MS, "N_p = 5"),
+                                       ("T2", "faulty", PAPER_FAULT_MS, "N_f = 8")):
+        parts = []
+        for name, s in (("rebuild", rebuild), ("persistent", main)):
+            if s is not None and s["nmpc"][mode]["n"]:
+                b = s["nmpc"][mode]
+                parts.append(f"{name} mean {b['mean_ms']:.2f} ms "
+                             f"({paper_ms / b['mean_ms']:.0f}x faster than the paper)")
+        rows.append(Claim(
+            cid, f"Mean NMPC time per step, {mode} ({label})", f"{paper_ms} ms",
+            "; ".join(parts) or "n/a", "n/a", kind="timing", source=src))
+    over = []
+    for name, s in (("rebuild", rebuild), ("persistent", main)):
+        if s is not None:
+            worst = max((s["nmpc"][m]["p99_ms"] or 0.0) for m in ("healthy", "faulty"))
+            over.append((name, worst))
+    rows.append(Claim(
+        "T3", "NMPC time is above the 10 ms sampling period (not real-time)",
+        "yes (49.5 and 60 ms)",
+        "; ".join(f"{n}: p99 {w:.2f} ms" for n, w in over) or "n/a",
+        _yes(all(w > PAPER_PERIOD_MS for _, w in over)) if over else "n/a",
+        kind="timing", source=src))
+    h, f = main["nmpc"]["healthy"], main["nmpc"]["faulty"]
+    if h["n"] and f["n"]:
+        ratio = f["mean_ms"] / h["mean_ms"]
+        rows.append(Claim(
+            "T4", "Fault NMPC slower than healthy NMPC (N_f = 8 > N_p = 5, yaw model (26))",
+            f"{PAPER_FAULT_MS / PAPER_HEALTHY_MS:.2f}x", f"{ratio:.2f}x (persistent)",
+            _yes(ratio > 1.0), kind="timing", source=src))
+
+    # ---- other scenarios: various stuck values and a change of stuck rotor
+    for k, (name, s) in enumerate(sorted(others.items())):
+        dets = s.get("faults", [])
+        ok = s["outcome"] == "completed" and all(
+            d["detected"] and d["rotor_isolated"] == d["rotor"]
+            and d["alpha_error"] is not None and d["alpha_error"] <= ALPHA_TOL for d in dets)
+        desc = "; ".join(
+            f"rotor {d['rotor']} @ {d['t']:.2f} s: "
+            + (f"isolated {d['rotor_isolated']} after {d['delay_s']:.3f} s, "
+               f"alpha {d['alpha_estimated']:.3f} (true {d['alpha_true']:.3f})"
+               if d["detected"] else "not detected")
+            for d in dets) or "no fault"
+        tr = s["tracking"]
+        desc += f"; RMS {_fmt(_cm(tr['rms_m']), '.2f', ' cm')}; {s['false_alarms']} false alarm(s)"
+        rows.append(Claim(
+            f"S{k + 1}", f"Scenario {name}: every fault detected, isolated and estimated",
+            "various stuck values and stuck rotors (abstract)", desc,
+            _yes(ok and s["false_alarms"] == 0), source=name))
+    return rows
+
+
+def _ratio(a, b):
+    return None if a is None or not b else a / b
+
+
+def _cm(x):
+    return None if x is None else 100.0 * x
+
+
+def claims_csv(rows: list[Claim]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CLAIM_FIELDS)
+    for r in rows:
+        w.writerow([getattr(r, f) for f in CLAIM_FIELDS])
+    return buf.getvalue()
+
+
+def claims_markdown(rows: list[Claim], header: str = "") -> str:
+    out = ["# The paper's claims, checked", "",
+           "Generated by `make reproduce` from the runs' `summary.json`; do not edit by hand.",
+           "Rows T* depend on the machine (2-core runner) and are left out of the regression",
+           "test. `holds` says whether this reproduction confirms the paper's statement.", ""]
+    if header:
+        out += [header, ""]
+    out += ["| id | claim | paper | this package | holds |", "| --- | --- | --- | --- | --- |"]
+    for r in rows:
+        out.append(f"| {r.id} | {r.claim} | {r.paper} | {r.reproduced} | {r.holds} |")
+    return "\n".join(out) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .equations import main as equations_main
+    from .runner import atomic_write_text, run
+
+    ap = argparse.ArgumentParser(prog="python -m quadftc_pyomo.reproduce")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--no-rebuild", action="store_true", help="skip the rebuild-path run")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    scen = ROOT / "scenarios"
+    try:
+        main_res = run(scen / "alpha_change.yaml", out / "alpha_change", solver="persistent")
+        print(f"alpha_change (persistent): {main_res.summary['outcome']}")
+        rebuild = None
+        if not args.no_rebuild:
+            rb = run(scen / "alpha_change.yaml", out / "alpha_change_rebuild", solver="rebuild")
+            rebuild = rb.summary
+            print(f"alpha_change (rebuild): {rb.summary['outcome']}")
+        others = {}
+        for path in sorted(scen.glob("*.yaml")):
+            if path.stem == "alpha_change":
+                continue
+            res = run(path, out / path.stem, solver="persistent")
+            others[path.stem] = res.summary
+            print(f"{path.stem}: {res.summary['outcome']}")
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    rows = paper_claims(main_res.summary, rebuild, others)
+    solver = main_res.summary.get("solver", {})
+    header = f"IPOPT: {solver.get('ipopt', solver)}" if solver else ""
+    atomic_write_text(out / "claims.csv", claims_csv(rows))
+    atomic_write_text(out / "claims.md", claims_markdown(rows, header))
+    print(out / "claims.md")
+    return equations_main([])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,378 @@
+"""The two solve paths of the attitude NMPCs, on the same Pyomo models.
+
+``persistent``
+    The model is compiled once into a CasADi SX NLP (:mod:`.casadi_compile`)
+    and one ``casadi.nlpsol('ipopt')`` is created. A step writes numbers into
+    the parameter vector and warm-starts primal and dual values from the
+    previous solution shifted by one stage. Pyomo objects are not touched.
+``rebuild`` (the paper's way)
+    A step writes the mutable Params and the shifted previous solution into
+    the Pyomo model, writes it through Pyomo's NL writer and solves it with
+    IPOPT: the ``ipopt`` executable through ``SolverFactory`` if one is found,
+    otherwise casadi's IPOPT on the same NL file read by
+    ``casadi.NlpBuilder.import_nl``. The solution is loaded into the Pyomo Vars.
+
+Both return a :class:`SolveResult`; the status and the feasibility of the
+returned point are checked on every solve (D6 of docs/nmpc.md).
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pyomo.environ as pyo
+
+from ..config import IpoptSettings
+from ..params import QuadParams
+from .casadi_compile import compile_model
+from .model import rollout_guess
+
+FEAS_TOL = 1e-6
+"""Largest accepted constraint violation of a returned point (scaled units)."""
+
+ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""IPOPT return statuses whose point may be used."""
+
+
+@dataclass(frozen=True)
+class SolveTiming:
+    """Wall time of one NMPC step [s], split as the two paths share it.
+
+    ``update``: Params and warm start (and the NL file on ``rebuild``);
+    ``solve``: IPOPT (and building the NLP from the NL file on ``rebuild``);
+    ``load``: reading the solution back and checking it.
+    """
+
+    update_s: float
+    solve_s: float
+    load_s: float
+    total_s: float
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Outcome of one solve.
+
+    Attributes
+    ----------
+    converged : bool
+        IPOPT returned an accepted status (:data:`ACCEPTED`).
+    status : str
+        IPOPT's return status or the error met.
+    iterations : int
+    u : ndarray, shape (n_controlled,)
+        First-stage scaled torques u(0) (meaningless unless ``converged``).
+    u_psi : float or None
+        First-stage scaled yaw torque of (26) (fault model only).
+    violation : float
+        Largest constraint or bound violation of the returned point (scaled).
+    timing : SolveTiming
+    """
+
+    converged: bool
+    status: str
+    iterations: int
+    u: np.ndarray
+    u_psi: float | None
+    violation: float
+    timing: SolveTiming
+
+    @property
+    def ok(self) -> bool:
+        """Converged and checked feasible to :data:`FEAS_TOL`."""
+        return self.converged and self.violation <= FEAS_TOL
+
+
+def ipopt_options(ipopt: IpoptSettings, warm: bool) -> dict:
+    """IPOPT options shared by both paths; ``warm`` adds the warm-start ones."""
+    opts = {
+        "max_iter": int(ipopt.max_iter),
+        "tol": float(ipopt.tol),
+        "acceptable_tol": float(ipopt.acceptable_tol),
+        "print_level": int(ipopt.print_level),
+        "sb": "yes",
+    }
+    if warm:
+        opts.update(
+            {
+                "warm_start_init_point": "yes",
+                "warm_start_bound_push": 1e-9,
+                "warm_start_slack_bound_push": 1e-9,
+                "warm_start_mult_bound_push": 1e-9,
+                "mu_init": 1e-4,
+            }
+        )
+    return opts
+
+
+def casadi_ipopt_info() -> dict:
+    """Where casadi's bundled IPOPT lives and its version (from the library name)."""
+    libs = sorted(glob.glob(os.path.join(os.path.dirname(ca.__file__), "libipopt.so.*.*.*")))
+    version = libs[-1].rsplit(".so.", 1)[1] if libs else "unknown"
+    return {"ipopt_path": libs[-1] if libs else "", "ipopt_version": version,
+            "casadi_version": ca.__version__}  # fmt: skip
+
+
+def _violation(g, lbg, ubg, x, lbx, ubx) -> float:
+    """Largest violation of ``lbg <= g <= ubg`` and ``lbx <= x <= ubx``."""
+    v = np.concatenate((lbg - g, g - ubg, lbx - x, x - ubx))
+    v = v[np.isfinite(v)]
+    return float(max(0.0, v.max())) if v.size else 0.0
+
+
+class _Base:
+    """State shared by both paths: the model, the step values, the warm start."""
+
+    def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
+        self.params = params
+        self.model = model
+        self.ipopt = ipopt
+        self.fault = model.kind == "fault"
+        self.n_c = len(model.C)
+
+    def _guess(self, eta, omega, u_prev, T_r, Omega_alpha_sq) -> dict:
+        return rollout_guess(self.params, self.model, eta, omega, u_prev, T_r, Omega_alpha_sq)
+
+
+class PersistentSolver(_Base):
+    """Compiled CasADi NLP, created once, warm-started every step."""
+
+    def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
+        super().__init__(params, model, ipopt)
+        c = compile_model(model)
+        self.compiled = c
+        opts = {
+            "ipopt": ipopt_options(ipopt, warm=True),
+            "print_time": False,
+            "error_on_fail": False,
+        }
+        self._solver = ca.nlpsol(f"{model.name}_persistent", "ipopt", c.nlp, opts)
+        self._cold_opts = {**opts, "ipopt": ipopt_options(ipopt, warm=False)}
+        self._cold_solver = ca.nlpsol(f"{model.name}_cold", "ipopt", c.nlp, self._cold_opts)
+        xi, pi = c.x_index, c.p_index
+        self._p = c.p_values()
+        self._pi = (pi["eta_meas"], pi["omega_meas"], pi["eta_ref"], pi["T_r"], pi["u_prev"])
+        self._pi_alpha = pi.get("Omega_alpha_sq")
+        self._x_eta0, self._x_omega0 = xi["eta"][0], xi["omega"][0]
+        self._x_u0 = xi["u"][0]
+        self._x_upsi0 = xi["u_psi"][0] if self.fault else None
+        self._args = {"lbx": ca.DM(c.lbx), "ubx": ca.DM(c.ubx),
+                      "lbg": ca.DM(c.lbg), "ubg": ca.DM(c.ubg)}  # fmt: skip
+        self._warm: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.last_x: np.ndarray | None = None
+        self.info = {"path": "persistent", "route": "casadi.nlpsol(ipopt) on a compiled SX NLP",
+                     **casadi_ipopt_info()}  # fmt: skip
+
+    def reset(self) -> None:
+        """Forget the warm start; the next solve starts from a rollout guess."""
+        self._warm = None
+
+    def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
+        """One NMPC step; see :class:`SolveResult`. Arguments in scaled torque units."""
+        t0 = time.perf_counter()
+        p = self._p
+        ie, iw, ir, iT, iu = self._pi
+        p[ie] = eta
+        p[iw] = omega
+        p[ir] = eta_ref
+        p[iT] = T_r
+        p[iu] = u_prev
+        if self._pi_alpha is not None:
+            p[self._pi_alpha] = Omega_alpha_sq
+        c = self.compiled
+        if self._warm is None:
+            x0 = np.empty(len(c.vars))
+            for name, val in self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq).items():
+                x0[c.x_index[name]] = val
+            solver = self._cold_solver
+            args = {"x0": x0, "p": p}
+        else:
+            x, lam_x, lam_g = self._warm
+            sx, sg = c.shift_x, c.shift_g
+            x0 = x[sx]
+            x0[self._x_eta0] = eta
+            x0[self._x_omega0] = omega
+            solver = self._solver
+            args = {"x0": x0, "p": p, "lam_x0": lam_x[sx], "lam_g0": lam_g[sg]}
+        t1 = time.perf_counter()
+        sol = solver(**args, **self._args)
+        stats = solver.stats()
+        t2 = time.perf_counter()
+        status = stats["return_status"]
+        converged = status in ACCEPTED
+        x = sol["x"].full().ravel()
+        g = sol["g"].full().ravel()
+        viol = _violation(g, c.lbg, c.ubg, x, c.lbx, c.ubx) if converged else np.inf
+        if converged and viol <= FEAS_TOL:
+            self._warm = (x, sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel())
+        else:
+            self._warm = None
+        self.last_x = x
+        u_psi = float(x[self._x_upsi0]) if self.fault else None
+        t3 = time.perf_counter()
+        return SolveResult(converged, status, int(stats["iter_count"]), x[self._x_u0], u_psi,
+                           viol, SolveTiming(t1 - t0, t2 - t1, t3 - t2, t3 - t0))  # fmt: skip
+
+    def load_into_model(self) -> None:
+        """Copy the last solution into the Pyomo Vars (optional, slow)."""
+        if self.last_x is not None:
+            for v, val in zip(self.compiled.vars, self.last_x, strict=True):
+                v.set_value(float(val), skip_validation=True)
+
+
+class RebuildSolver(_Base):
+    """Pyomo NL writer + IPOPT every step (the paper's way)."""
+
+    def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
+        super().__init__(params, model, ipopt)
+        self._exe = pyo.SolverFactory("ipopt")
+        self.use_exe = bool(self._exe.available(exception_flag=False))
+        self._tmp = tempfile.TemporaryDirectory(prefix="quadftc_nl_")
+        self._nl = os.path.join(self._tmp.name, "nmpc.nl")
+        self._has_warm = False
+        stage = {id(model.K), id(model.Kin)}
+        self._stage_vars = [
+            v for v in model.component_objects(pyo.Var)
+            if id(next(iter(v.index_set().subsets()))) in stage
+        ]  # fmt: skip
+        if self.use_exe:
+            exe = self._exe.executable()
+            self.info = {"path": "rebuild", "route": "Pyomo SolverFactory('ipopt') executable",
+                         "ipopt_path": str(exe), "ipopt_version": str(self._exe.version())}
+        else:
+            self.info = {"path": "rebuild",
+                         "route": "Pyomo NL writer + casadi.NlpBuilder.import_nl + "
+                                  "casadi.nlpsol(ipopt)", **casadi_ipopt_info()}  # fmt: skip
+
+    def reset(self) -> None:
+        """Forget the warm start; the next solve starts from a rollout guess."""
+        self._has_warm = False
+
+    def _set_params(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq) -> None:
+        m = self.model
+        for a in m.A:
+            m.eta_meas[a] = float(eta[a])
+            m.omega_meas[a] = float(omega[a])
+        for c in m.C:
+            m.eta_ref[c] = float(eta_ref[c])
+            m.u_prev[c] = float(u_prev[c])
+        m.T_r = float(T_r)
+        if self.fault:
+            m.Omega_alpha_sq = float(Omega_alpha_sq)
+
+    def _set_guess(self, eta, omega, u_prev, T_r, Omega_alpha_sq) -> None:
+        m = self.model
+        if self._has_warm:  # shift the previous solution one stage, last kept
+            for comp in self._stage_vars:
+                keys = sorted(comp.keys(), key=lambda k: k if isinstance(k, tuple) else (k,))
+                for k in keys:
+                    t = k if isinstance(k, tuple) else (k,)
+                    nxt = (t[0] + 1,) + t[1:]
+                    src = nxt if len(t) > 1 else nxt[0]
+                    if src in comp:
+                        comp[k].set_value(comp[src].value, skip_validation=True)
+            for a in m.A:
+                m.eta[0, a].set_value(float(eta[a]), skip_validation=True)
+                m.omega[0, a].set_value(float(omega[a]), skip_validation=True)
+            return
+        guess = self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq)
+        for name, arr in guess.items():
+            comp = getattr(m, name)
+            for k in comp:
+                comp[k].set_value(float(arr[k]), skip_validation=True)
+
+    def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
+        """One NMPC step; see :class:`SolveResult`. Arguments in scaled torque units."""
+        t0 = time.perf_counter()
+        self._set_params(eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq)
+        self._set_guess(eta, omega, u_prev, T_r, Omega_alpha_sq)
+        if self.use_exe:
+            converged, status, iters, viol, times = self._solve_exe(t0)
+        else:
+            converged, status, iters, viol, times = self._solve_casadi(t0)
+        t1, t2 = times
+        m = self.model
+        self._has_warm = converged and viol <= FEAS_TOL
+        u = np.array([m.u[0, c].value for c in m.C], dtype=float)
+        u_psi = float(m.u_psi[0].value) if self.fault else None
+        t3 = time.perf_counter()
+        return SolveResult(converged, status, iters, u, u_psi, viol,
+                           SolveTiming(t1 - t0, t2 - t1, t3 - t2, t3 - t0))  # fmt: skip
+
+    def _solve_casadi(self, t0: float):
+        from pyomo.repn.plugins.nl_writer import NLWriter
+
+        with open(self._nl, "w") as ostream:
+            info = NLWriter().write(
+                self.model, ostream, symbolic_solver_labels=False, linear_presolve=False,
+                scale_model=False, export_defined_variables=False,
+                skip_trivial_constraints=False,
+            )  # fmt: skip
+        t1 = time.perf_counter()
+        nl = ca.NlpBuilder()
+        nl.import_nl(self._nl, {})
+        nlp = {"x": ca.vertcat(*nl.x), "f": nl.f, "g": ca.vertcat(*nl.g)}
+        opts = {"ipopt": ipopt_options(self.ipopt, warm=False), "print_time": False,
+                "error_on_fail": False}  # fmt: skip
+        solver = ca.nlpsol("nmpc_rebuild", "ipopt", nlp, opts)
+        lbx, ubx = np.array(nl.x_lb, float), np.array(nl.x_ub, float)
+        lbg, ubg = np.array(nl.g_lb, float), np.array(nl.g_ub, float)
+        sol = solver(x0=nl.x_init, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        stats = solver.stats()
+        t2 = time.perf_counter()
+        status = stats["return_status"]
+        converged = status in ACCEPTED
+        x = sol["x"].full().ravel()
+        g = sol["g"].full().ravel()
+        for v, val in zip(info.variables, x, strict=True):  # NL writer's column order
+            v.set_value(float(val), skip_validation=True)
+        viol = _violation(g, lbg, ubg, x, lbx, ubx) if converged else np.inf
+        return converged, status, int(stats["iter_count"]), viol, (t1, t2)
+
+    def _solve_exe(self, t0: float):
+        from pyomo.opt import TerminationCondition as TC
+
+        t1 = time.perf_counter()
+        res = self._exe.solve(
+            self.model, warmstart=True, load_solutions=False, tee=False,
+            options=ipopt_options(self.ipopt, warm=False),
+        )  # fmt: skip
+        t2 = time.perf_counter()
+        tc = res.solver.termination_condition
+        converged = tc in (TC.optimal, TC.locallyOptimal)
+        status = str(tc)
+        if converged:
+            self.model.solutions.load_from(res)
+        viol = self._pyomo_violation() if converged else np.inf
+        iters = int(getattr(res.solver, "iterations", -1) or -1)
+        return converged, status, iters, viol, (t1, t2)
+
+    def _pyomo_violation(self) -> float:
+        worst = 0.0
+        for c in self.model.component_data_objects(pyo.Constraint, active=True):
+            body = pyo.value(c.body)
+            if c.lb is not None:
+                worst = max(worst, c.lb - body)
+            if c.ub is not None:
+                worst = max(worst, body - c.ub)
+        for v in self.model.component_data_objects(pyo.Var):
+            if v.lb is not None:
+                worst = max(worst, v.lb - v.value)
+            if v.ub is not None:
+                worst = max(worst, v.value - v.ub)
+        return float(worst)
+
+
+def make_solver(path: str, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
+    """The solve path ``"persistent"`` or ``"rebuild"`` for ``model``."""
+    if path == "persistent":
+        return PersistentSolver(params, model, ipopt)
+    if path == "rebuild":
+        return RebuildSolver(params, model, ipopt)
+    raise ValueError(f"solver path must be 'persistent' or 'rebuild', got {path!r}")

@@ -142,15 +142,14 @@ class _Checker:
             if k in allowed:
                 continue
             name = str(k)
-            msg = "unknown key"
-            if notes and name in notes:
-                msg += f" ({notes[name]})"
-            guess = AXIS_HINTS.get(name.lower())
-            if guess not in allowed:
-                close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.6)
-                guess = close[0] if close else None
-            if guess:
-                msg += f"; did you mean {guess!r}?"
+            if notes and name in notes:  # a specific reason replaces the suggestion
+                msg = f"unknown key ({notes[name]});"
+            else:
+                guess = AXIS_HINTS.get(name.lower())
+                if guess not in allowed:
+                    close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.6)
+                    guess = close[0] if close else None
+                msg = f"unknown key; did you mean {guess!r}?" if guess else "unknown key;"
             self.fail(_join(key, name), f"{msg} allowed keys: {', '.join(allowed)}")
         for k in required:
             if k not in value:
@@ -168,21 +167,26 @@ class _Checker:
         unit: str = "",
     ) -> float:
         """A finite real number in the interval given by ``lo``, ``hi`` (open or closed)."""
-        left = "(" if lo_open or lo is None else "["
-        right = ")" if hi_open or hi is None else "]"
-        a = "-inf" if lo is None else f"{lo:g}"
-        b = "inf" if hi is None else f"{hi:g}"
-        rng = f"{left}{a}, {b}{right}"
-        rng += f" {unit}" if unit else ""
+        if lo is None and hi is None:
+            what = "a finite number" + (f" [{unit}]" if unit else "")
+        else:
+            a = "-inf" if lo is None else f"{lo:g}"
+            b = "inf" if hi is None else f"{hi:g}"
+            what = (f"a number in {'(' if lo_open or lo is None else '['}{a}, {b}"
+                    f"{')' if hi_open or hi is None else ']'}" + (f" {unit}" if unit else ""))
         if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(key, f"must be a number in {rng}; got {_kind(value)}")
+            self.fail(key, f"must be {what}; got {_kind(value)}")
         x = float(value)
         bad = not math.isfinite(x)
         bad = bad or (lo is not None and (x <= lo if lo_open else x < lo))
         bad = bad or (hi is not None and (x >= hi if hi_open else x > hi))
         if bad:
-            self.fail(key, f"must be in {rng}; got {value!r}")
+            self.fail(key, f"must be {what}; got {_kind(value)}")
         return x
+
+    def opt(self, m: Mapping, key: str, name: str, default: Any, check: Callable, *args) -> Any:
+        """``check(key.name, m[name], *args)`` if ``name`` is given in ``m``, else ``default``."""
+        return check(_join(key, name), m[name], *args) if name in m else default
 
     def integer(self, key: str, value: Any, lo: int, hi: int | None = None) -> int:
         """An integer (not a boolean, not 5.0) in ``lo..hi``."""
@@ -232,8 +236,8 @@ def _rates(c: _Checker, data: Any) -> Rates:
     names = ("plant_hz", "attitude_hz", "position_hz", "fdi_hz")
     m = c.mapping("rates", data, names)
     d = Rates()
-    v = {n: c.number(f"rates.{n}", m[n], lo=0.0, lo_open=True, unit="Hz") if n in m
-         else getattr(d, n) for n in names}
+    v = {n: c.opt(m, "rates", n, getattr(d, n), c.number, 0.0, None, True, False, "Hz")
+         for n in names}
     for fast, slow in (("plant_hz", "attitude_hz"), ("plant_hz", "fdi_hz"),
                        ("attitude_hz", "position_hz")):
         ratio = v[fast] / v[slow]
@@ -251,6 +255,8 @@ def _trajectory(c: _Checker, data: Any) -> TrajectorySettings:
         if params not in ({}, None):
             c.fail("trajectory.params", "kind 'paper' takes no params (remove the key)")
         return TrajectorySettings(kind="paper", params={})
+    if "params" not in m:
+        c.fail("trajectory.params", "kind 'hover' needs params: {position: [x, y, z]} in m")
     p = c.mapping("trajectory.params", params, ("position",), required=("position",))
     pos = p["position"]
     if not isinstance(pos, list | tuple) or len(pos) != 3:
@@ -270,7 +276,7 @@ def _nmpc(c: _Checker, key: str, data: Any, dt: float, healthy: bool) -> NMPCSet
     def weight(k: str, v: Any) -> float:
         return c.number(k, v, lo=0.0)
 
-    horizon = c.integer(f"{key}.horizon", m["horizon"], 1, 100) if "horizon" in m else d.horizon
+    horizon = c.opt(m, key, "horizon", d.horizon, c.integer, 1, 100)
     q_eta = c.axes(f"{key}.Q_eta", m.get("Q_eta", {}), axes, d.Q_eta, weight, notes)
     q_dtau = c.axes(f"{key}.Q_dtau", m.get("Q_dtau", {}), axes, d.Q_dtau, weight, notes)
     return NMPCSettings(horizon=horizon, Q_eta=q_eta, Q_dtau=q_dtau, dt=dt)
@@ -279,17 +285,13 @@ def _nmpc(c: _Checker, key: str, data: Any, dt: float, healthy: bool) -> NMPCSet
 def _ipopt(c: _Checker, data: Any) -> IpoptSettings:
     m = c.mapping("controller.ipopt", data, ("max_iter", "tol", "acceptable_tol", "print_level"))
     d = IpoptSettings()
-    k = "controller.ipopt."
+    k = "controller.ipopt"
     return IpoptSettings(
-        max_iter=c.integer(k + "max_iter", m["max_iter"], 1, 10000)
-        if "max_iter" in m else d.max_iter,
-        tol=c.number(k + "tol", m["tol"], 0.0, 1.0, lo_open=True, hi_open=True)
-        if "tol" in m else d.tol,
-        acceptable_tol=c.number(k + "acceptable_tol", m["acceptable_tol"], 0.0, 1.0,
-                                lo_open=True, hi_open=True)
-        if "acceptable_tol" in m else d.acceptable_tol,
-        print_level=c.integer(k + "print_level", m["print_level"], 0, 12)
-        if "print_level" in m else d.print_level,
+        max_iter=c.opt(m, k, "max_iter", d.max_iter, c.integer, 1, 10000),
+        tol=c.opt(m, k, "tol", d.tol, c.number, 0.0, 1.0, True, True),
+        acceptable_tol=c.opt(m, k, "acceptable_tol", d.acceptable_tol, c.number, 0.0, 1.0,
+                             True, True),
+        print_level=c.opt(m, k, "print_level", d.print_level, c.integer, 0, 12),
     )
 
 
@@ -313,11 +315,10 @@ def _position(c: _Checker, data: Any) -> PositionGains:
     kd = c.axes(f"{key}.kd", m.get("kd", {}), POSITION_AXES, d.kd, gain)
     eps = d.eps_max
     if "eps_max_deg" in m:
-        deg = c.number(f"{key}.eps_max_deg", m["eps_max_deg"], 0.0, 90.0, True, True, "deg")
-        eps = math.radians(deg)
-    t_max = d.T_max_ratio
+        eps = math.radians(c.number(f"{key}.eps_max_deg", m["eps_max_deg"], 0.0, 90.0, True, True,
+                                    "deg"))
+    t_max = c.opt(m, key, "T_max_ratio", d.T_max_ratio, c.number, 0.0, 1.0, True)
     if "T_max_ratio" in m:
-        t_max = c.number(f"{key}.T_max_ratio", m["T_max_ratio"], 0.0, 1.0, lo_open=True)
         hover = _hover_thrust_ratio()
         if t_max <= hover:
             c.fail(f"{key}.T_max_ratio", f"must be in ({hover:.4f}, 1]: above the hover thrust "
@@ -330,8 +331,7 @@ def _position(c: _Checker, data: Any) -> PositionGains:
 def _controller(c: _Checker, data: Any, dt: float) -> ControllerSettings:
     m = c.mapping("controller", data, ("solver", "healthy", "fault", "ipopt", "position"))
     return ControllerSettings(
-        solver=c.choice("controller.solver", m["solver"], SOLVERS)  # type: ignore[arg-type]
-        if "solver" in m else "persistent",
+        solver=c.opt(m, "controller", "solver", "persistent", c.choice, SOLVERS),
         healthy=_nmpc(c, "controller.healthy", m.get("healthy", {}), dt, healthy=True),
         fault=_nmpc(c, "controller.fault", m.get("fault", {}), dt, healthy=False),
         ipopt=_ipopt(c, m.get("ipopt", {})),
@@ -343,8 +343,8 @@ def _fdi(c: _Checker, data: Any) -> FDISettings:
     m = c.mapping("fdi", data, ("enabled", "beta"))
     d = FDISettings()
     return FDISettings(
-        enabled=c.boolean("fdi.enabled", m["enabled"]) if "enabled" in m else d.enabled,
-        beta=c.number("fdi.beta", m["beta"], 0.0, 1.0, True, True) if "beta" in m else d.beta,
+        enabled=c.opt(m, "fdi", "enabled", d.enabled, c.boolean),
+        beta=c.opt(m, "fdi", "beta", d.beta, c.number, 0.0, 1.0, True, True),
     )
 
 
@@ -352,9 +352,9 @@ def _noise(c: _Checker, data: Any) -> NoiseSettings:
     m = c.mapping("noise", data, ("gyro_std", "seed"))
     d = NoiseSettings()
     return NoiseSettings(
-        gyro_std=c.number("noise.gyro_std", m["gyro_std"], lo=0.0, unit="rad/s")
-        if "gyro_std" in m else d.gyro_std,
-        seed=c.integer("noise.seed", m["seed"], 0, 2**32 - 1) if "seed" in m else d.seed,
+        gyro_std=c.opt(m, "noise", "gyro_std", d.gyro_std, c.number, 0.0, None, False, False,
+                       "rad/s"),
+        seed=c.opt(m, "noise", "seed", d.seed, c.integer, 0, 2**32 - 1),
     )
 
 
@@ -417,7 +417,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
     name = c.string("name", m["name"])
     if not NAME_RE.fullmatch(name):
         c.fail("name", f"must match [A-Za-z0-9_-]+ (it names the results folder); got {name!r}")
-    description = c.string("description", m["description"]) if "description" in m else ""
+    description = c.opt(m, "", "description", "", c.string)
     duration = c.number("duration", m["duration"], 0.0, MAX_DURATION, lo_open=True, unit="s")
     rates = _rates(c, m.get("rates", {}))
     return Scenario(
@@ -468,10 +468,14 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     try:
         data = yaml.load(text, Loader=_Loader)  # noqa: S506 -- _Loader is a SafeLoader
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
+        what = "YAML error" if isinstance(exc, yaml.constructor.ConstructorError) else \
+            "YAML syntax error"
+        mark, cmark = exc.problem_mark, exc.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        ctx = f" ({exc.context})" if exc.context else ""
-        c.fail("", f"YAML syntax error{where}: {exc.problem}{ctx}")
+        ctx = ""
+        if exc.context:
+            ctx = f" ({exc.context}" + (f" started at line {cmark.line + 1})" if cmark else ")")
+        c.fail("", f"{what}{where}: {exc.problem}{ctx}")
     except yaml.YAMLError as exc:
         c.fail("", f"YAML error: {exc}")
     if data is None:
@@ -480,6 +484,13 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
         c.fail("", f"the top level must be a mapping of keys ({', '.join(TOP_KEYS)}); "
                    f"got {_kind(data)}")
     return scenario_from_dict(data, source=file)
+
+
+def _degrees(rad: float) -> float:
+    """rad -> deg, rounded to 12 digits when that reads back to the same rad (30, not 30.000..4)."""
+    deg = math.degrees(rad)
+    short = float(f"{deg:.12g}")
+    return short if math.radians(short) == rad else deg
 
 
 def scenario_to_dict(sc: Scenario) -> dict:
@@ -531,7 +542,7 @@ def scenario_to_dict(sc: Scenario) -> dict:
             "position": {
                 "kp": {a: float(k) for a, k in zip(POSITION_AXES, pos.kp, strict=True)},
                 "kd": {a: float(k) for a, k in zip(POSITION_AXES, pos.kd, strict=True)},
-                "eps_max_deg": math.degrees(pos.eps_max),
+                "eps_max_deg": _degrees(pos.eps_max),
                 "T_max_ratio": float(pos.T_max_ratio),
             },
         },
@@ -562,6 +573,7 @@ def dump_scenario(sc: Scenario, path: str | os.PathLike) -> None:
     folder = os.path.dirname(os.path.abspath(dest))
     fd, tmp = tempfile.mkstemp(prefix=".scenario-", suffix=".yaml.tmp", dir=folder)
     try:
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a results file is for everyone to read
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()

@@ -1,0 +1,295 @@
+"""Scenario block: schema validation, defaults, round trip, messages, CLI `validate`."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from quadftc_pyomo.config import HOLD, FaultEvent, Scenario
+from quadftc_pyomo.errors import ScenarioError
+from quadftc_pyomo.scenario import (
+    dump_scenario,
+    load_scenario,
+    scenario_from_dict,
+    scenario_to_dict,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+
+GOOD = """\
+name: case
+duration: 4.0
+faults:
+  - {t: 2.5, rotor: 4, alpha: hold}
+  - {t: 3.0, rotor: 4, alpha: 0.68}
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "bad_case.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+# ------------------------------------------------------------ good files
+def test_scenario_folder_is_not_empty():
+    names = {p.stem for p in SCENARIOS}
+    assert {"alpha_change", "nominal", "rotor_switch", "low_stuck"} <= names
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
+def test_every_scenario_file_validates_and_round_trips(path):
+    sc = load_scenario(path)
+    assert sc.source == os.fspath(path)
+    assert sc.name == path.stem  # results folder named after the file
+    assert scenario_from_dict(scenario_to_dict(sc), source=sc.source) == sc
+    for f in sc.faults:  # flyable: hover is alpha = 0.67 (docs/decisions.md D1)
+        assert f.alpha == HOLD or 0.55 <= f.alpha <= 0.8
+
+
+def test_alpha_change_is_the_papers_scenario():
+    sc = load_scenario(ROOT / "scenarios" / "alpha_change.yaml")
+    assert sc.duration == 4.0
+    assert sc.faults == (FaultEvent(2.5, 4, HOLD), FaultEvent(3.0, 4, 0.68))  # Sec. 4
+    h, f = sc.controller.healthy, sc.controller.fault
+    assert (h.horizon, h.Q_eta, h.Q_dtau) == (5, (1.0, 1.0, 1.0), (0.1, 0.1, 0.1))  # Table 2
+    assert (f.horizon, f.Q_eta, f.Q_dtau) == (8, (1.0, 1.0), (0.1, 0.1))  # Table 2
+    assert h.dt == f.dt == 0.01  # 100 Hz attitude loop, Sec. 4
+    assert (sc.rates.attitude_hz, sc.rates.position_hz) == (100.0, 10.0)
+    assert sc.fdi.beta == 0.01  # (42), Sec. 4
+
+
+def test_minimal_file_takes_every_default(tmp_path):
+    sc = load_scenario(_write(tmp_path, "name: m\nduration: 1\n", "m.yaml"))
+    assert sc == Scenario(name="m", duration=1.0, source=os.fspath(tmp_path / "m.yaml"))
+    assert isinstance(sc.duration, float)
+
+
+def test_weights_are_named_missing_axes_take_defaults_and_dt_follows_rate(tmp_path):
+    sc = load_scenario(_write(tmp_path, """\
+        name: w
+        duration: 1
+        rates: {plant_hz: 1000, attitude_hz: 50, position_hz: 10, fdi_hz: 500}
+        controller:
+          healthy: {Q_eta: {psi: 3.0, phi: 2.0}}
+          fault: {Q_dtau: {theta: 0.5}}
+          ipopt: {tol: 1e-9}
+          position: {kp: {z: 6}, eps_max_deg: 20}
+        """, "w.yaml"))
+    assert sc.controller.healthy.Q_eta == (2.0, 1.0, 3.0)  # (phi, theta, psi)
+    assert sc.controller.fault.Q_dtau == (0.1, 0.5)
+    assert sc.controller.healthy.dt == sc.controller.fault.dt == 1 / 50
+    assert sc.controller.ipopt.tol == 1e-9  # YAML 1.2 float without a dot
+    assert sc.controller.position.kp == (4.0, 4.0, 6.0)
+    assert sc.controller.position.eps_max == pytest.approx(math.radians(20))
+
+
+def test_round_trip_of_non_default_scenario_and_dump(tmp_path):
+    sc = load_scenario(_write(tmp_path, """\
+        name: hover-test_2
+        description: a hover
+        duration: 12.5
+        rates: {plant_hz: 2000, attitude_hz: 200, position_hz: 20, fdi_hz: 400}
+        trajectory: {kind: hover, params: {position: [0.5, -1, 1.25]}}
+        controller:
+          solver: rebuild
+          healthy: {horizon: 7, Q_eta: {phi: 2, theta: 3, psi: 0}, Q_dtau: {psi: 0.3}}
+          fault: {horizon: 12, Q_eta: {phi: 0.5, theta: 4}}
+          ipopt: {max_iter: 50, tol: 1.0e-7, acceptable_tol: 1.0e-5, print_level: 5}
+          position: {kp: {x: 1, y: 2, z: 3}, kd: {x: 4, y: 5, z: 6}, eps_max_deg: 17.3,
+                     T_max_ratio: 0.8}
+        fdi: {enabled: false, beta: 0.05}
+        noise: {gyro_std: 0.001, seed: 42}
+        faults: [{t: 0, rotor: 1, alpha: 0}, {t: 1, rotor: 3, alpha: 1},
+                 {t: 2, rotor: 2, alpha: hold}]
+        """, "h.yaml"))
+    assert sc.trajectory.params == {"position": (0.5, -1.0, 1.25)}
+    d = scenario_to_dict(sc)
+    assert scenario_from_dict(d, source=sc.source) == sc
+    assert scenario_from_dict(d) == replace(sc, source="<dict>")
+    out = tmp_path / "resolved.yaml"
+    dump_scenario(sc, out)
+    assert load_scenario(out) == replace(sc, source=os.fspath(out))
+    assert sorted(os.listdir(tmp_path)) == ["h.yaml", "resolved.yaml"]  # no temp file left
+    dump_scenario(load_scenario(out), out)  # overwrite in place
+    assert load_scenario(out) == replace(sc, source=os.fspath(out))
+
+
+def test_to_dict_fills_every_key():
+    d = scenario_to_dict(scenario_from_dict({"name": "x", "duration": 2}))
+    assert list(d) == ["name", "description", "duration", "rates", "trajectory", "controller",
+                       "fdi", "noise", "faults"]
+    assert d["controller"]["fault"]["Q_eta"] == {"phi": 1.0, "theta": 1.0}
+    assert d["controller"]["position"]["eps_max_deg"] == pytest.approx(30.0)
+
+
+def test_from_dict_rejects_non_mapping_and_names_source():
+    with pytest.raises(ScenarioError, match=r"^mine: the top level must be a mapping"):
+        scenario_from_dict([1, 2], source="mine")  # type: ignore[arg-type]
+
+
+# ------------------------------------------------------------- bad files
+# (id, file text or None for "no file", fragments the message must contain)
+BAD = [
+    ("typo_key", "name: a\ndurration: 4\n", ["durration", "did you mean 'duration'?"]),
+    ("typo_nested", "name: a\nduration: 4\ncontroller: {healthy: {horizn: 5}}\n",
+     ["controller.healthy.horizn", "did you mean 'horizon'?", "horizon, Q_eta, Q_dtau"]),
+    ("rotor_5", GOOD.replace("rotor: 4, alpha: 0.68", "rotor: 5, alpha: 0.68"),
+     ["faults[1].rotor", "an integer in 1..4", "5"]),
+    ("rotor_float", GOOD.replace("rotor: 4, alpha: hold", "rotor: 4.0, alpha: hold"),
+     ["faults[0].rotor", "an integer in 1..4"]),
+    ("alpha_1.2", GOOD.replace("0.68", "1.2"),
+     ["faults[1].alpha", "[0, 1]", "'hold'", "1.2"]),
+    ("alpha_stuck", GOOD.replace("alpha: hold", "alpha: stuck"),
+     ["faults[0].alpha", "[0, 1]", "'hold'", "'stuck'"]),
+    ("alpha_bool", GOOD.replace("alpha: hold", "alpha: true"),
+     ["faults[0].alpha", "a boolean"]),
+    ("fault_at_duration", GOOD.replace("t: 3.0", "t: 4.0"),
+     ["faults[1].t", "[0, 4) s"]),
+    ("fault_negative_time", GOOD.replace("t: 2.5", "t: -0.1"), ["faults[0].t", "[0, 4) s"]),
+    ("decreasing_times", GOOD.replace("t: 3.0", "t: 2.0"),
+     ["faults[1].t", "increase strictly", "faults[0].t = 2.5"]),
+    ("equal_times", GOOD.replace("t: 3.0", "t: 2.5"), ["faults[1].t", "increase strictly"]),
+    ("fault_missing_alpha", "name: a\nduration: 4\nfaults: [{t: 1, rotor: 2}]\n",
+     ["faults[0].alpha", "missing required key 'alpha'"]),
+    ("faults_null", "name: a\nduration: 4\nfaults:\n", ["faults", "faults: []"]),
+    ("horizon_0", "name: a\nduration: 4\ncontroller: {healthy: {horizon: 0}}\n",
+     ["controller.healthy.horizon", "1..100", "0"]),
+    ("horizon_101", "name: a\nduration: 4\ncontroller: {fault: {horizon: 101}}\n",
+     ["controller.fault.horizon", "1..100"]),
+    ("string_rate", "name: a\nduration: 4\nrates: {plant_hz: '1000'}\n",
+     ["rates.plant_hz", "must be a number", "(0, inf) Hz", "a string ('1000')"]),
+    ("negative_rate", "name: a\nduration: 4\nrates: {position_hz: -10}\n",
+     ["rates.position_hz", "(0, inf) Hz"]),
+    ("rate_ratio", "name: a\nduration: 4\nrates: {attitude_hz: 300}\n",
+     ["rates.attitude_hz", "integer multiple", "plant_hz (1000 Hz)", "attitude_hz (300 Hz)"]),
+    ("rate_ratio_position", "name: a\nduration: 4\nrates: {position_hz: 30}\n",
+     ["rates.position_hz", "attitude_hz (100 Hz) must be an integer multiple"]),
+    ("rate_ratio_fdi", "name: a\nduration: 4\nrates: {fdi_hz: 3000}\n",
+     ["rates.fdi_hz", "integer multiple"]),
+    ("trajectory_kind", "name: a\nduration: 4\ntrajectory: {kind: circle}\n",
+     ["trajectory.kind", "paper, hover", "'circle'"]),
+    ("hover_no_params", "name: a\nduration: 4\ntrajectory: {kind: hover}\n",
+     ["trajectory.params", "kind 'hover' needs params: {position: [x, y, z]}"]),
+    ("hover_2d", "name: a\nduration: 4\ntrajectory: {kind: hover, params: {position: [0, 1]}}\n",
+     ["trajectory.params.position", "3 numbers"]),
+    ("hover_inf", "name: a\nduration: 4\n"
+     "trajectory: {kind: hover, params: {position: [0, 1, .inf]}}\n",
+     ["trajectory.params.position[2]", "a finite number [m]", "inf"]),
+    ("paper_params", "name: a\nduration: 4\ntrajectory: {kind: paper, params: {position: [0]}}\n",
+     ["trajectory.params", "takes no params"]),
+    ("psi_in_fault", "name: a\nduration: 4\ncontroller: {fault: {Q_eta: {phi: 1, psi: 1}}}\n",
+     ["controller.fault.Q_eta.psi", "yaw is not controlled", "allowed keys: phi, theta"]),
+    ("yaw_alias", "name: a\nduration: 4\ncontroller: {healthy: {Q_eta: {yaw: 1}}}\n",
+     ["controller.healthy.Q_eta.yaw", "did you mean 'psi'?", "phi, theta, psi"]),
+    ("weights_as_list", "name: a\nduration: 4\ncontroller: {healthy: {Q_dtau: [1, 1, 1]}}\n",
+     ["controller.healthy.Q_dtau", "keyed by axis name (phi, theta, psi)", "never positional"]),
+    ("negative_weight", "name: a\nduration: 4\ncontroller: {healthy: {Q_eta: {theta: -1}}}\n",
+     ["controller.healthy.Q_eta.theta", "[0, inf)"]),
+    ("solver", "name: a\nduration: 4\ncontroller: {solver: fast}\n",
+     ["controller.solver", "persistent, rebuild"]),
+    ("eps_90", "name: a\nduration: 4\ncontroller: {position: {eps_max_deg: 90}}\n",
+     ["controller.position.eps_max_deg", "(0, 90) deg"]),
+    ("T_max_below_hover", "name: a\nduration: 4\ncontroller: {position: {T_max_ratio: 0.4}}\n",
+     ["controller.position.T_max_ratio", "hover", "0.449"]),
+    ("gain_zero", "name: a\nduration: 4\ncontroller: {position: {kd: {y: 0}}}\n",
+     ["controller.position.kd.y", "(0, inf)"]),
+    ("print_level", "name: a\nduration: 4\ncontroller: {ipopt: {print_level: 13}}\n",
+     ["controller.ipopt.print_level", "0..12"]),
+    ("beta_0", "name: a\nduration: 4\nfdi: {beta: 0}\n", ["fdi.beta", "(0, 1)"]),
+    ("enabled_string", "name: a\nduration: 4\nfdi: {enabled: 'yes'}\n",
+     ["fdi.enabled", "true or false"]),
+    ("noise_negative", "name: a\nduration: 4\nnoise: {gyro_std: -0.1}\n",
+     ["noise.gyro_std", "[0, inf) rad/s"]),
+    ("duration_bool", "name: a\nduration: true\n", ["duration", "a boolean", "(0, 600] s"]),
+    ("duration_long", "name: a\nduration: 601\n", ["duration", "(0, 600] s"]),
+    ("duration_nan", "name: a\nduration: .nan\n", ["duration", "(0, 600] s"]),
+    ("missing_duration", "name: a\n", ["duration", "missing required key 'duration'"]),
+    ("bad_name", "name: my run\nduration: 4\n", ["name", "[A-Za-z0-9_-]+"]),
+    ("yaml_syntax", "name: a\nduration: 4\nrates: {plant_hz: 1000\nfdi: {}\n",
+     ["YAML syntax error", "line 4", "started at line 3"]),
+    ("yaml_indent", "name: a\n  duration: 4\n", ["YAML syntax error", "line 2"]),
+    ("duplicate_key", "name: a\nduration: 4\nduration: 5\n",
+     ["YAML error at line 3", "duplicate key 'duration'"]),
+    ("empty_file", "", ["file is empty"]),
+    ("comments_only", "# nothing here\n", ["file is empty"]),
+    ("top_level_list", "- name: a\n- duration: 4\n", ["top level must be a mapping", "a list"]),
+    ("top_level_scalar", "hello\n", ["top level must be a mapping", "'hello'"]),
+    ("python_tag", "name: !!python/object:os.system a\nduration: 4\n",
+     ["YAML error at line 1", "python/object"]),
+    ("missing_file", None, ["file not found"]),
+]
+
+
+def _bad_path(tmp_path: Path, text: str | None) -> Path:
+    if text is None:
+        return tmp_path / "bad_case.yaml"  # never written
+    return _write(tmp_path, text)
+
+
+@pytest.mark.parametrize(("text", "fragments"), [b[1:] for b in BAD], ids=[b[0] for b in BAD])
+def test_bad_scenario_message(tmp_path, text, fragments):
+    path = _bad_path(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    msg = str(info.value)
+    assert msg.startswith(os.fspath(path) + ": ")  # names the file
+    for fragment in fragments:
+        assert fragment in msg, f"{fragment!r} not in {msg!r}"
+
+
+def test_no_misleading_suggestion_for_psi_under_fault():
+    data = {"name": "a", "duration": 4, "controller": {"fault": {"Q_dtau": {"psi": 1}}}}
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(data)
+    assert "did you mean" not in str(info.value)
+    assert info.value.key == "controller.fault.Q_dtau.psi"
+
+
+def test_unreadable_file_is_a_scenario_error(tmp_path):
+    with pytest.raises(ScenarioError, match="is a directory"):
+        load_scenario(tmp_path)
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes(b"name: caf\xe9\nduration: 4\n")
+    with pytest.raises(ScenarioError, match="not UTF-8"):
+        load_scenario(path)
+
+
+# ------------------------------------------------------------------- CLI
+def _cli(*paths: os.PathLike) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "quadftc_pyomo", "validate", *map(os.fspath, paths)],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )
+
+
+def test_cli_validate_good_files():
+    res = _cli(*SCENARIOS)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.count(": ok (") == len(SCENARIOS)
+    assert "alpha_change, 4 s, 2 fault event(s)" in res.stdout
+
+
+CLI_BAD = ["typo_key", "rotor_5", "alpha_stuck", "string_rate", "psi_in_fault", "yaml_syntax",
+           "empty_file", "python_tag", "missing_file"]
+
+
+@pytest.mark.parametrize("case", CLI_BAD)
+def test_cli_validate_bad_file(tmp_path, case):
+    _, text, fragments = next(b for b in BAD if b[0] == case)
+    path = _bad_path(tmp_path, text)
+    res = _cli(path)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr + res.stdout
+    assert res.stderr.startswith(f"error: {os.fspath(path)}: ")
+    assert res.stderr.count("\n") == 1  # one line
+    for fragment in fragments:
+        assert fragment in res.stderr

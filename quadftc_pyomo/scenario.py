@@ -125,14 +125,8 @@ class _Checker:
     def fail(self, key: str, problem: str) -> NoReturn:
         raise ScenarioError(self.file, key, problem)
 
-    def mapping(
-        self,
-        key: str,
-        value: Any,
-        allowed: tuple[str, ...],
-        required: tuple[str, ...] = (),
-        notes: Mapping[str, str] | None = None,
-    ) -> Mapping:
+    def mapping(self, key: str, value: Any, allowed: tuple[str, ...],
+                required: tuple[str, ...] = (), notes: Mapping[str, str] | None = None) -> Mapping:
         """Check ``value`` is a mapping with only ``allowed`` keys and all ``required`` ones."""
         what = key or "the top level"
         if not isinstance(value, Mapping):
@@ -156,16 +150,8 @@ class _Checker:
                 self.fail(_join(key, k), f"missing required key {k!r} in {what}")
         return value
 
-    def number(
-        self,
-        key: str,
-        value: Any,
-        lo: float | None = None,
-        hi: float | None = None,
-        lo_open: bool = False,
-        hi_open: bool = False,
-        unit: str = "",
-    ) -> float:
+    def number(self, key: str, value: Any, lo: float | None = None, hi: float | None = None,
+               lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
         """A finite real number in the interval given by ``lo``, ``hi`` (open or closed)."""
         if lo is None and hi is None:
             what = "a finite number" + (f" [{unit}]" if unit else "")
@@ -212,15 +198,9 @@ class _Checker:
             self.fail(key, f"must be true or false; got {_kind(value)}")
         return value
 
-    def axes(
-        self,
-        key: str,
-        value: Any,
-        axes: tuple[str, ...],
-        defaults: tuple[float, ...],
-        check: Callable[[str, Any], float],
-        notes: Mapping[str, str] | None = None,
-    ) -> tuple[float, ...]:
+    def axes(self, key: str, value: Any, axes: tuple[str, ...], defaults: tuple[float, ...],
+             check: Callable[[str, Any], float], notes: Mapping[str, str] | None = None,
+             ) -> tuple[float, ...]:
         """Per-axis values keyed by name; missing axes take ``defaults``."""
         if isinstance(value, list | tuple):
             self.fail(key, f"must be a mapping keyed by axis name ({', '.join(axes)}), "
@@ -533,12 +513,9 @@ def scenario_to_dict(sc: Scenario) -> dict:
             "solver": ctrl.solver,
             "healthy": nmpc(ctrl.healthy, HEALTHY_AXES),
             "fault": nmpc(ctrl.fault, FAULT_AXES),
-            "ipopt": {
-                "max_iter": int(ctrl.ipopt.max_iter),
-                "tol": float(ctrl.ipopt.tol),
-                "acceptable_tol": float(ctrl.ipopt.acceptable_tol),
-                "print_level": int(ctrl.ipopt.print_level),
-            },
+            "ipopt": {"max_iter": int(ctrl.ipopt.max_iter), "tol": float(ctrl.ipopt.tol),
+                      "acceptable_tol": float(ctrl.ipopt.acceptable_tol),
+                      "print_level": int(ctrl.ipopt.print_level)},
             "position": {
                 "kp": {a: float(k) for a, k in zip(POSITION_AXES, pos.kp, strict=True)},
                 "kd": {a: float(k) for a, k in zip(POSITION_AXES, pos.kd, strict=True)},

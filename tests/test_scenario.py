@@ -254,6 +254,20 @@ def test_no_misleading_suggestion_for_psi_under_fault():
     assert info.value.key == "controller.fault.Q_dtau.psi"
 
 
+def test_messages_quoted_in_docs_are_the_real_ones(tmp_path):
+    real = set()
+    for _, text, _ in BAD:
+        path = _bad_path(tmp_path, text)
+        with pytest.raises(ScenarioError) as info:
+            load_scenario(path)
+        real.add(str(info.value).replace(os.fspath(path), "s.yaml", 1))
+        path.unlink(missing_ok=True)
+    doc = (ROOT / "docs" / "scenario.md").read_text(encoding="utf-8")
+    quoted = [line[len("error: "):] for line in doc.splitlines() if line.startswith("error: ")]
+    assert len(quoted) >= 10
+    assert [q for q in quoted if q not in real] == []
+
+
 def test_unreadable_file_is_a_scenario_error(tmp_path):
     with pytest.raises(ScenarioError, match="is a directory"):
         load_scenario(tmp_path)

@@ -155,4 +155,4 @@ class Scenario:
     fdi: FDISettings = field(default_factory=FDISettings)
     faults: tuple[FaultEvent, ...] = ()
     noise: NoiseSettings = field(default_factory=NoiseSettings)
-    source: str = ""  # file the scenario was read from, for messages
+    source: str = field(default="", compare=False)  # file it was read from, for messages

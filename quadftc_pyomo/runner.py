@@ -155,11 +155,11 @@ def run(
         ``result.log`` (pandas DataFrame, one row per control step),
         ``result.summary`` (dict, as ``summary.json``), ``result.outcome``.
     """
-    from .scenario import load_scenario
+    from .scenario import MAX_DURATION, load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if duration is not None and not duration > 0:
-        raise UserError(f"--duration must be > 0 s, got {duration}")
+    if duration is not None and not 0 < duration <= MAX_DURATION:
+        raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
     bar = None
     callback = None
     if progress:

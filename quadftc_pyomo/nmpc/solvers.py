@@ -97,8 +97,12 @@ def ipopt_options(ipopt: IpoptSettings, warm: bool) -> dict:
         "acceptable_tol": float(ipopt.acceptable_tol),
         "print_level": int(ipopt.print_level),
         "sb": "yes",
+        # tiny KKT systems: MUMPS scaling and its 1000 % memory reserve only cost time
+        "mumps_mem_percent": 5,
+        "mumps_scaling": 0,
+        "mumps_permuting_scaling": 0,
     }
-    if warm:
+    if warm:  # primal-dual warm start from the shifted previous solution
         opts.update(
             {
                 "warm_start_init_point": "yes",
@@ -106,6 +110,8 @@ def ipopt_options(ipopt: IpoptSettings, warm: bool) -> dict:
                 "warm_start_slack_bound_push": 1e-9,
                 "warm_start_mult_bound_push": 1e-9,
                 "mu_init": 1e-4,
+                "mu_strategy": "adaptive",  # ~40 % fewer iterations than monotone here
+                "mu_oracle": "loqo",
             }
         )
     return opts

@@ -206,7 +206,7 @@ class AttitudeController:
         if not (finite and np.isfinite(T_r) and np.isfinite(Oa)):
             solver.reset()
             return None, time.perf_counter(), "not solved: non-finite input"
-        if abs(eta[1]) >= PITCH_BOUND:  # D7: the model would be infeasible or singular
+        if abs(eta[1]) >= PITCH_BOUND:  # D13: the model would be infeasible or singular
             solver.reset()
             return None, time.perf_counter(), "not solved: |theta| beyond the model's bound"
         try:

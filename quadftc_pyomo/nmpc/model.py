@@ -3,7 +3,7 @@
 Each model is built once; everything that changes from one control step to the
 next is a mutable Param (see :data:`STEP_PARAMS`). Torques are scaled by
 :attr:`QuadParams.torque_scale` (docs/decisions.md, D3); the cost reading is D4
-and the pitch bound D7 of docs/nmpc.md.
+and the pitch bound D13 of docs/nmpc.md.
 
 Component names shared by both models (the solve paths rely on them):
 
@@ -29,7 +29,7 @@ from ..config import NMPCSettings
 from ..params import FaultAllocation, QuadParams
 
 PITCH_BOUND = float(np.deg2rad(80.0))
-"""[rad] bound on every predicted pitch angle, keeps tan and 1/cos of (4) finite (D7)."""
+"""[rad] bound on every predicted pitch angle, keeps tan and 1/cos of (4) finite (D13)."""
 
 STEP_PARAMS = ("eta_meas", "omega_meas", "eta_ref", "T_r", "u_prev", "Omega_alpha_sq")
 """Mutable Params updated at every step (``Omega_alpha_sq`` only in the fault model)."""
@@ -83,7 +83,7 @@ def _declare_states(m: pyo.ConcreteModel, N: int, n_ctrl: int) -> None:
     m.u_prev = pyo.Param(m.C, mutable=True, initialize=0.0)  # u(-1), scaled (D4)
 
     def _eta_bounds(m, s, a):
-        return (-PITCH_BOUND, PITCH_BOUND) if a == 1 else (None, None)  # D7
+        return (-PITCH_BOUND, PITCH_BOUND) if a == 1 else (None, None)  # D13
 
     m.eta = pyo.Var(m.K, m.A, bounds=_eta_bounds, initialize=0.0)
     m.omega = pyo.Var(m.K, m.A, initialize=0.0)
@@ -284,7 +284,7 @@ def rollout_guess(
     -------
     dict
         ``u`` (N, n_c), ``eta`` and ``omega`` (N+1, 3), ``u_psi`` (N,) for faults.
-        The rollout stops growing where the pitch would leave the bound (D7).
+        The rollout stops growing where the pitch would leave the bound (D13).
     """
     N = m.N
     ts = params.torque_scale

@@ -1,0 +1,117 @@
+"""Replay the problem sequences through every path, interleaved step by step.
+
+Each problem of a sequence is solved by every path before the next problem,
+so a load spike of the (shared) machine hits all paths alike and every path
+sees the same warm-start history: it warm-starts from its own previous
+solution, and all paths start cold at the same steps (first step of a model,
+mode or rotor change, gap in the sequence, or after the path's own failure).
+Model building and solver creation are not timed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import IpoptSettings, NMPCSettings
+from ..params import QuadParams
+from .paths import PackagePath, StepOutcome, with_horizon
+from .sequence import Problem, contiguous
+
+FLOOR = "direct_casadi"
+"""Reference path for the agreement check and the floor ratio."""
+
+
+@dataclass
+class Record:
+    """All outcomes of one path on one sequence."""
+
+    path: str
+    kind: str
+    horizon: int
+    steps: list[Problem] = field(default_factory=list)
+    outcomes: list[StepOutcome] = field(default_factory=list)
+    du: list[float] = field(default_factory=list)  # |u - u_floor|_inf per step, NaN if n/a
+
+    def array(self, attr: str) -> np.ndarray:
+        return np.array([getattr(o, attr) for o in self.outcomes], dtype=float)
+
+
+def path_factory(
+    name: str, params: QuadParams, ipopt: IpoptSettings
+) -> Callable[[NMPCSettings, str, int], object]:
+    """Constructor ``(settings, kind, rotor) -> path`` for path ``name``."""
+    if name in ("persistent", "rebuild"):
+        return lambda st, kind, rotor: PackagePath(name, params, st, ipopt, kind, rotor)
+    if name == "direct_casadi":
+        from .direct_casadi import DirectNMPC
+
+        return lambda st, kind, rotor: DirectNMPC(params, st, ipopt, kind, rotor)
+    if name == "do-mpc":
+        from .dompc_nlp import DompcNMPC
+
+        return lambda st, kind, rotor: DompcNMPC(params, st, ipopt, kind, rotor)
+    raise ValueError(f"unknown path {name!r}")
+
+
+def run_sequence(
+    problems: list[Problem],
+    kind: str,
+    settings: NMPCSettings,
+    paths: list[str],
+    params: QuadParams,
+    ipopt: IpoptSettings,
+    horizon: int | None = None,
+) -> dict[str, Record]:
+    """Solve ``problems`` (one NMPC kind) with every path in ``paths``.
+
+    Parameters
+    ----------
+    problems : list of Problem
+        The healthy or the fault sequence, in time order.
+    kind : {"healthy", "fault"}
+    settings : NMPCSettings
+        Weights and default horizon of this NMPC.
+    paths : list of str
+        Path names; :data:`FLOOR` must be among them for the agreement check.
+    horizon : int, optional
+        Overrides the horizon (horizon-scaling runs).
+
+    Returns
+    -------
+    dict
+        ``path name -> Record``.
+    """
+    st = with_horizon(settings, horizon)
+    makers = {name: path_factory(name, params, ipopt) for name in paths}
+    solvers: dict[tuple[str, int], object] = {}
+    for pr in problems:  # build every model before timing anything
+        for name, make in makers.items():
+            if (name, pr.rotor) not in solvers:
+                solvers[name, pr.rotor] = make(st, kind, pr.rotor or 4)
+    recs = {name: Record(name, kind, int(st.horizon)) for name in paths}
+    prev: Problem | None = None
+    cold = dict.fromkeys(paths, True)
+    for pr in problems:
+        fresh = not contiguous(prev, pr)
+        u_floor = None
+        outs: dict[str, StepOutcome] = {}
+        for name in paths:
+            s = solvers[name, pr.rotor]
+            if fresh or cold[name]:
+                s.reset()
+            out = s.solve(pr)
+            cold[name] = not out.ok
+            outs[name] = out
+            if name == FLOOR and out.ok:
+                u_floor = out.u
+        for name, out in outs.items():
+            r = recs[name]
+            r.steps.append(pr)
+            r.outcomes.append(out)
+            ok = out.ok and u_floor is not None
+            r.du.append(float(np.max(np.abs(out.u - u_floor))) if ok else float("nan"))
+        prev = pr
+    return recs

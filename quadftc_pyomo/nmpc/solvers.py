@@ -147,37 +147,58 @@ class _Base:
 
 
 class PersistentSolver(_Base):
-    """Compiled CasADi NLP, created once, warm-started every step."""
+    """Compiled CasADi NLP, created once, warm-started every step.
+
+    The solvers are called through ``casadi.Function.buffer()`` on numpy arrays
+    allocated once: no DM is created per step (the DM conversions of a keyword
+    call cost ~0.3 ms per step, a third of the whole step).
+    """
 
     def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
         super().__init__(params, model, ipopt)
         c = compile_model(model)
         self.compiled = c
-        opts = {
-            "ipopt": ipopt_options(ipopt, warm=True),
-            "print_time": False,
-            "error_on_fail": False,
-        }
-        self._solver = ca.nlpsol(f"{model.name}_persistent", "ipopt", c.nlp, opts)
-        self._cold_opts = {**opts, "ipopt": ipopt_options(ipopt, warm=False)}
-        self._cold_solver = ca.nlpsol(f"{model.name}_cold", "ipopt", c.nlp, self._cold_opts)
+        base = {"print_time": False, "error_on_fail": False, "calc_lam_p": True}
+        warm = ca.nlpsol(f"{model.name}_persistent", "ipopt", c.nlp,
+                         {**base, "ipopt": ipopt_options(ipopt, warm=True)})  # fmt: skip
+        cold = ca.nlpsol(f"{model.name}_cold", "ipopt", c.nlp,
+                         {**base, "ipopt": ipopt_options(ipopt, warm=False)})  # fmt: skip
+        nx, ng = len(c.vars), len(c.cons)
+        # inputs x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0 and outputs, bound once
+        self._x0, self._p = np.zeros(nx), c.p_values()
+        self._lam_x0, self._lam_g0 = np.zeros(nx), np.zeros(ng)
+        self._x, self._f, self._g = np.zeros(nx), np.zeros(1), np.zeros(ng)
+        self._lam_x, self._lam_g = np.zeros(nx), np.zeros(ng)
+        self._lam_p = np.zeros(len(c.params))
+        ins = {"x0": self._x0, "p": self._p, "lbx": c.lbx, "ubx": c.ubx, "lbg": c.lbg,
+               "ubg": c.ubg, "lam_x0": self._lam_x0, "lam_g0": self._lam_g0}  # fmt: skip
+        outs = {"x": self._x, "f": self._f, "g": self._g, "lam_x": self._lam_x,
+                "lam_g": self._lam_g, "lam_p": self._lam_p}  # fmt: skip
+        self._fns = []
+        for fn in (cold, warm):
+            buf, run = fn.buffer()
+            for i, name in enumerate(fn.name_in()):
+                buf.set_arg(i, memoryview(ins[name]))
+            for i, name in enumerate(fn.name_out()):
+                buf.set_res(i, memoryview(outs[name]))
+            self._fns.append((fn, buf, run))
         xi, pi = c.x_index, c.p_index
-        self._p = c.p_values()
         self._pi = (pi["eta_meas"], pi["omega_meas"], pi["eta_ref"], pi["T_r"], pi["u_prev"])
         self._pi_alpha = pi.get("Omega_alpha_sq")
         self._x_eta0, self._x_omega0 = xi["eta"][0], xi["omega"][0]
         self._x_u0 = xi["u"][0]
-        self._x_upsi0 = xi["u_psi"][0] if self.fault else None
-        self._args = {"lbx": ca.DM(c.lbx), "ubx": ca.DM(c.ubx),
-                      "lbg": ca.DM(c.lbg), "ubg": ca.DM(c.ubg)}  # fmt: skip
-        self._warm: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._x_upsi0 = int(xi["u_psi"][0]) if self.fault else None
+        self._lo = np.concatenate((c.lbg, c.lbx))
+        self._hi = np.concatenate((c.ubg, c.ubx))
+        self._gx = np.zeros(ng + nx)
+        self._has_warm = False
         self.last_x: np.ndarray | None = None
         self.info = {"path": "persistent", "route": "casadi.nlpsol(ipopt) on a compiled SX NLP",
                      **casadi_ipopt_info()}  # fmt: skip
 
     def reset(self) -> None:
         """Forget the warm start; the next solve starts from a rollout guess."""
-        self._warm = None
+        self._has_warm = False
 
     def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
         """One NMPC step; see :class:`SolveResult`. Arguments in scaled torque units."""
@@ -192,33 +213,34 @@ class PersistentSolver(_Base):
         if self._pi_alpha is not None:
             p[self._pi_alpha] = Omega_alpha_sq
         c = self.compiled
-        if self._warm is None:
-            x0 = np.empty(len(c.vars))
-            for name, val in self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq).items():
-                x0[c.x_index[name]] = val
-            solver = self._cold_solver
-            args = {"x0": x0, "p": p}
-        else:
-            x, lam_x, lam_g = self._warm
-            sx, sg = c.shift_x, c.shift_g
-            x0 = x[sx]
+        x0 = self._x0
+        if self._has_warm:  # shift primal and dual solution one stage (last kept)
+            np.take(self._x, c.shift_x, out=x0)
+            np.take(self._lam_x, c.shift_x, out=self._lam_x0)
+            np.take(self._lam_g, c.shift_g, out=self._lam_g0)
             x0[self._x_eta0] = eta
             x0[self._x_omega0] = omega
-            solver = self._solver
-            args = {"x0": x0, "p": p, "lam_x0": lam_x[sx], "lam_g0": lam_g[sg]}
+            _, buf, run = self._fns[1]
+        else:
+            for name, val in self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq).items():
+                x0[c.x_index[name]] = val
+            _, buf, run = self._fns[0]
         t1 = time.perf_counter()
-        sol = solver(**args, **self._args)
-        stats = solver.stats()
+        run()
+        stats = buf.stats()
         t2 = time.perf_counter()
         status = stats["return_status"]
         converged = status in ACCEPTED
-        x = sol["x"].full().ravel()
-        g = sol["g"].full().ravel()
-        viol = _violation(g, c.lbg, c.ubg, x, c.lbx, c.ubx) if converged else np.inf
-        if converged and viol <= FEAS_TOL:
-            self._warm = (x, sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel())
+        x = self._x
+        if converged:
+            gx = self._gx
+            ng = len(self._g)
+            gx[:ng] = self._g
+            gx[ng:] = x
+            viol = float(max(0.0, np.max(self._lo - gx), np.max(gx - self._hi)))
         else:
-            self._warm = None
+            viol = np.inf
+        self._has_warm = converged and viol <= FEAS_TOL
         self.last_x = x
         u_psi = float(x[self._x_upsi0]) if self.fault else None
         t3 = time.perf_counter()
@@ -228,7 +250,7 @@ class PersistentSolver(_Base):
     def load_into_model(self) -> None:
         """Copy the last solution into the Pyomo Vars (optional, slow)."""
         if self.last_x is not None:
-            for v, val in zip(self.compiled.vars, self.last_x, strict=True):
+            for v, val in zip(self.compiled.vars, self.last_x.copy(), strict=True):
                 v.set_value(float(val), skip_validation=True)
 
 

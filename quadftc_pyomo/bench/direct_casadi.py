@@ -3,13 +3,14 @@
 Same problem as :mod:`quadftc_pyomo.nmpc.model` (docs/nmpc.md): scaled torques
 (D3), Euler prediction (18) with the corrected (18b) (D2), cost reading D4
 (state cost over s = 1..N, increments from u(-1) through u(N-1)), sets
-(20)/(25) at s = 0..N-1, pitch bound D7, yaw torque of the fault model from
+(20)/(25) at s = 0..N-1, pitch bound D13, yaw torque of the fault model from
 (26). Two substitutions make it leaner than the Pyomo model without changing
 its solution: eta(0), omega(0) are the parameters themselves (no initial-
 condition equalities) and the yaw torque (26) is an expression, not a
 variable. Decision vector, stage by stage: ``[u(s), eta(s+1), omega(s+1)]``.
 Warm start: the previous primal and dual solution shifted one stage (last
-stage kept), with the same IPOPT options as the ``persistent`` path.
+stage kept), with the same IPOPT and nlpsol options as the ``persistent`` path;
+the solvers are called through ``Function.buffer()`` on arrays bound once.
 """
 
 from __future__ import annotations
@@ -129,20 +130,36 @@ class DirectNMPC:
         lbx = np.full(N * nb, -np.inf)
         ubx = np.full(N * nb, np.inf)
         pitch = np.arange(N) * nb + n_c + 1
-        lbx[pitch], ubx[pitch] = -PITCH_BOUND, PITCH_BOUND  # D7
+        lbx[pitch], ubx[pitch] = -PITCH_BOUND, PITCH_BOUND  # D13
         self.lbx, self.ubx = lbx, ubx
         self.nlp = {"x": w, "p": p, "f": f, "g": ca.vertcat(*g)}
-        base = {"print_time": False, "error_on_fail": False}
-        self._warm_solver = ca.nlpsol(
-            f"direct_{kind}_warm", "ipopt", self.nlp, {**base, "ipopt": ipopt_options(ipopt, True)}
-        )
-        self._cold_solver = ca.nlpsol(
-            f"direct_{kind}_cold", "ipopt", self.nlp, {**base, "ipopt": ipopt_options(ipopt, False)}
-        )
+        base = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
+        cold = ca.nlpsol(f"direct_{kind}_cold", "ipopt", self.nlp,
+                         {**base, "ipopt": ipopt_options(ipopt, False)})  # fmt: skip
+        warm = ca.nlpsol(f"direct_{kind}_warm", "ipopt", self.nlp,
+                         {**base, "ipopt": ipopt_options(ipopt, True)})  # fmt: skip
         self._shift_x = self._shift(N, nb)
         self._shift_g = self._shift(N, self.ng_stage)
-        self._p = np.zeros(p.numel())
-        self._warm: tuple | None = None
+
+        # ---- arrays bound once to the solvers' buffers: no DM conversion per step
+        nx, ng = N * nb, len(lbg)
+        self._x0, self._p = np.zeros(nx), np.zeros(p.numel())
+        self._lam_x0, self._lam_g0 = np.zeros(nx), np.zeros(ng)
+        self._x, self._f, self._g = np.zeros(nx), np.zeros(1), np.zeros(ng)
+        self._lam_x, self._lam_g, self._lam_p = np.zeros(nx), np.zeros(ng), np.zeros(p.numel())
+        ins = {"x0": self._x0, "p": self._p, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg,
+               "ubg": self.ubg, "lam_x0": self._lam_x0, "lam_g0": self._lam_g0}  # fmt: skip
+        outs = {"x": self._x, "f": self._f, "g": self._g, "lam_x": self._lam_x,
+                "lam_g": self._lam_g, "lam_p": self._lam_p}  # fmt: skip
+        self._fns = []
+        for fn in (cold, warm):
+            buf, run = fn.buffer()
+            for i, name in enumerate(fn.name_in()):
+                buf.set_arg(i, memoryview(ins[name]))
+            for i, name in enumerate(fn.name_out()):
+                buf.set_res(i, memoryview(outs[name]))
+            self._fns.append((fn, buf, run))
+        self._has_warm = False
         self.last_x: np.ndarray | None = None
         self.info = {"path": self.name, "route": "casadi.nlpsol(ipopt) on a hand-written SX NLP"}
 
@@ -154,7 +171,7 @@ class DirectNMPC:
 
     def reset(self) -> None:
         """Next solve starts cold, from a rollout holding u(-1)."""
-        self._warm = None
+        self._has_warm = False
 
     def rollout(self, pr: Problem) -> np.ndarray:
         """Cold-start guess: hold u(-1) and roll out (18), stopped near the pitch bound."""
@@ -182,26 +199,26 @@ class DirectNMPC:
         p[0:3], p[3:6] = pr.eta, pr.omega
         p[6 : 6 + n_c], p[6 + n_c] = pr.eta_ref, pr.T_r
         p[7 + n_c : 7 + 2 * n_c], p[7 + 2 * n_c] = pr.u_prev, pr.Omega_alpha_sq
-        if self._warm is None:
-            solver = self._cold_solver
-            args = {"x0": self.rollout(pr)}
+        if self._has_warm:  # previous primal-dual solution shifted one stage
+            np.take(self._x, self._shift_x, out=self._x0)
+            np.take(self._lam_x, self._shift_x, out=self._lam_x0)
+            np.take(self._lam_g, self._shift_g, out=self._lam_g0)
+            _, buf, run = self._fns[1]
         else:
-            x, lam_x, lam_g = self._warm
-            solver = self._warm_solver
-            args = {"x0": x[self._shift_x], "lam_x0": lam_x[self._shift_x],
-                    "lam_g0": lam_g[self._shift_g]}  # fmt: skip
+            self._x0[:] = self.rollout(pr)
+            _, buf, run = self._fns[0]
         t1 = time.perf_counter()
-        sol = solver(p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, **args)
+        run()
+        stats = buf.stats()
         t2 = time.perf_counter()
-        stats = solver.stats()
         status = stats["return_status"]
         ok = status in ACCEPTED
-        x = sol["x"].full().ravel()
-        self.last_x = x
-        self._warm = (x, sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel()) if ok else None
+        self._has_warm = ok
+        self.last_x = self._x
+        u0 = self._x[:n_c].copy()
         t3 = time.perf_counter()
         return StepOutcome(
-            ok=ok, status=status, iterations=int(stats["iter_count"]), u=x[:n_c].copy(),
+            ok=ok, status=status, iterations=int(stats["iter_count"]), u=u0,
             total_ms=1e3 * (t3 - t0), update_ms=1e3 * (t1 - t0), solve_ms=1e3 * (t2 - t1),
             load_ms=1e3 * (t3 - t2),
         )  # fmt: skip

@@ -15,7 +15,7 @@ one to one (docs/benchmark.md):
   constant;
 * sets (20)/(25) as ``set_nl_cons`` at stages 0..N-1, two one-sided rows per
   rotor (do-mpc has only upper bounds) instead of one ranged row; pitch bound
-  D7 as state bounds (also on x(0), like the Pyomo model).
+  D13 as state bounds (also on x(0), like the Pyomo model).
 
 Warm start: do-mpc passes the previous solution and multipliers unshifted
 (``opt_x_num``, ``lam_x_num``, ``lam_g_num``); the IPOPT warm-start options are
@@ -119,7 +119,7 @@ class DompcNMPC:
         body = ca.DM(G[:, 0]) * T_r - ca.DM(g_alpha) * Oa + ca.mtimes(ca.DM(G[:, 1:] * ts[:n_c]), u)
         mpc.set_nl_cons("set_upper", body, ub=1.0)  # (20)/(25) upper
         mpc.set_nl_cons("set_lower", -body, ub=0.0)  # (20)/(25) lower
-        mpc.bounds["lower", "_x", "eta"] = np.array([-np.inf, -PITCH_BOUND, -np.inf])  # D7
+        mpc.bounds["lower", "_x", "eta"] = np.array([-np.inf, -PITCH_BOUND, -np.inf])  # D13
         mpc.bounds["upper", "_x", "eta"] = np.array([np.inf, PITCH_BOUND, np.inf])
         self._tvp = mpc.get_tvp_template()
         mpc.set_tvp_fun(lambda t_now: self._tvp)

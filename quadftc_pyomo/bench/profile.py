@@ -43,13 +43,12 @@ def fixed_cost_ms(d: DirectNMPC, seq, repeats: int = 30) -> float:
     """Median time of an IPOPT call that starts at its own optimum [ms]."""
     d.reset()
     d.solve(seq[0])
-    x, lam_x, lam_g = d._warm
-    args = {"x0": x, "lam_x0": lam_x, "lam_g0": lam_g, "p": d._p, "lbx": d.lbx, "ubx": d.ubx,
-            "lbg": d.lbg, "ubg": d.ubg}  # fmt: skip
+    _, _, run = d._fns[1]  # the warm solver, bound to the path's arrays
     ts = []
     for _ in range(repeats):
+        d._x0[:], d._lam_x0[:], d._lam_g0[:] = d._x, d._lam_x, d._lam_g
         t0 = time.perf_counter()
-        d._warm_solver(**args)
+        run()
         ts.append(time.perf_counter() - t0)
     return 1e3 * float(np.median(ts))
 

@@ -209,3 +209,13 @@ def test_rollout_guess_satisfies_dynamics(fault):
     worst = max(abs(pyo.value(c.body)) for c in m.component_data_objects(pyo.Constraint)
                 if c.equality)  # fmt: skip
     assert worst < 1e-9
+
+
+def test_diagnose_cli_reports_ok(capsys):
+    import argparse
+
+    from quadftc_pyomo.nmpc.diagnose import diagnose_cli
+
+    assert diagnose_cli(argparse.Namespace(scenario=None)) == 0
+    out = capsys.readouterr().out
+    assert "fault_nmpc_rotor4" in out and "PROBLEM" not in out

@@ -86,7 +86,10 @@ def profile_persistent(seqs: dict, settings: dict, params: QuadParams, ipopt: Ip
         per_it = (so - fixed) / it if it > 0 else float("nan")
         lines.append(f"| {kind} | {len(seq)} | {up:.3f} | {so:.3f} | {lo:.3f} | {tot:.3f} | "
                      f"{it:.2f} | {fixed:.3f} | {per_it:.3f} |")
-    lines += ["", "Times in ms, mean per step. cProfile of the healthy replay (own time):", ""]
+    lines += ["", "Times in ms, mean per step. 'per iteration' = (solve - fixed cost) / "
+              "iterations. cProfile of the healthy replay, own time per function (the IPOPT "
+              "call through `Function.buffer()` is C code and counts in the caller's own "
+              "time):", ""]  # fmt: skip
     body = [ln for ln in prof_text.splitlines() if ln.strip()]
     start = next((i for i, ln in enumerate(body) if ln.lstrip().startswith("ncalls")), 0)
     lines += ["```"] + [ln.replace("/work/main/", "") for ln in body[start : start + 9]] + ["```"]

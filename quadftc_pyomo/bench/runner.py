@@ -1,11 +1,14 @@
-"""Replay the problem sequences through every path, interleaved step by step.
+"""Replay the problem sequences through every path, one path at a time.
 
-Each problem of a sequence is solved by every path before the next problem,
-so a load spike of the (shared) machine hits all paths alike and every path
-sees the same warm-start history: it warm-starts from its own previous
-solution, and all paths start cold at the same steps (first step of a model,
-mode or rotor change, gap in the sequence, or after the path's own failure).
-Model building and solver creation are not timed.
+Each path replays the whole sequence alone (path after path, in one
+process), after an untimed warm-up replay of its first :data:`WARMUP`
+problems: interleaving the paths step by step was tried first and made the
+fast paths ~50 % slower (the ``rebuild`` path's NL writing and Pyomo objects
+evict caches and load the allocator), which no single controller would see.
+Every path sees the same warm-start history: it warm-starts from its own
+previous solution, and all paths start cold at the same steps (first step of
+a sequence, stuck-rotor change, gap in the sequence) and after the path's own
+failure. Model building and solver creation are not timed.
 """
 
 from __future__ import annotations
@@ -19,6 +22,9 @@ from ..config import IpoptSettings, NMPCSettings
 from ..params import QuadParams
 from .paths import PackagePath, StepOutcome, with_horizon
 from .sequence import Problem, contiguous
+
+WARMUP = 30
+"""Problems replayed untimed by each path before its timed replay."""
 
 FLOOR = "direct_casadi"
 """Reference path for the agreement check and the floor ratio."""
@@ -92,26 +98,31 @@ def run_sequence(
             if (name, pr.rotor) not in solvers:
                 solvers[name, pr.rotor] = make(st, kind, pr.rotor or 4)
     recs = {name: Record(name, kind, int(st.horizon)) for name in paths}
-    prev: Problem | None = None
-    cold = dict.fromkeys(paths, True)
-    for pr in problems:
-        fresh = not contiguous(prev, pr)
-        u_floor = None
-        outs: dict[str, StepOutcome] = {}
-        for name in paths:
-            s = solvers[name, pr.rotor]
-            if fresh or cold[name]:
-                s.reset()
-            out = s.solve(pr)
-            cold[name] = not out.ok
-            outs[name] = out
-            if name == FLOOR and out.ok:
-                u_floor = out.u
-        for name, out in outs.items():
-            r = recs[name]
-            r.steps.append(pr)
-            r.outcomes.append(out)
-            ok = out.ok and u_floor is not None
-            r.du.append(float(np.max(np.abs(out.u - u_floor))) if ok else float("nan"))
-        prev = pr
+    for name in paths:
+        _replay(solvers, name, problems[:WARMUP])  # warm-up, untimed
+        rec = recs[name]
+        rec.steps = list(problems)
+        rec.outcomes = _replay(solvers, name, problems)
+    floor = recs.get(FLOOR)
+    for rec in recs.values():
+        for k, out in enumerate(rec.outcomes):
+            ref = floor.outcomes[k] if floor is not None else None
+            ok = out.ok and ref is not None and ref.ok
+            rec.du.append(float(np.max(np.abs(out.u - ref.u))) if ok else float("nan"))
     return recs
+
+
+def _replay(solvers: dict, name: str, problems: list[Problem]) -> list[StepOutcome]:
+    """Solve ``problems`` in order with path ``name``; cold at the same steps for all."""
+    outs: list[StepOutcome] = []
+    prev: Problem | None = None
+    cold = True
+    for pr in problems:
+        s = solvers[name, pr.rotor]
+        if cold or not contiguous(prev, pr):
+            s.reset()
+        out = s.solve(pr)
+        cold = not out.ok
+        outs.append(out)
+        prev = pr
+    return outs

@@ -91,6 +91,9 @@ class PositionGains:
     kd: tuple[float, float, float] = (4.0, 4.0, 4.0)  # [1/s] velocity gain per axis
     eps_max: float = float(np.deg2rad(30.0))  # [rad] |phi_r|, |theta_r| limit of (17)
     T_max_ratio: float = 0.9  # [-] T_max of (17) as a fraction of 4 K_T Omega_max^2
+    # "position": invert (1b)-(2) at the position rate, as the paper; "attitude": hold v at
+    # the position rate but redo the yaw-dependent inversion every attitude step (D14)
+    inversion: str = "position"
 
 
 @dataclass(frozen=True)

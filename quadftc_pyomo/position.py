@@ -129,15 +129,29 @@ class PositionController:
         PositionCommand
         """
         x = np.asarray(x, dtype=float)
-        v = ref.acc + self.kp * (ref.pos - x[POS]) + self.kd * (ref.vel - x[VEL])  # PD + ff
+        return self.invert(self.virtual_acceleration(x, ref), float(x[8]))
+
+    def virtual_acceleration(self, x: np.ndarray, ref: RefPoint) -> np.ndarray:
+        """Virtual acceleration v [m/s^2]: feed-forward plus PD on the position error."""
+        x = np.asarray(x, dtype=float)
+        return ref.acc + self.kp * (ref.pos - x[POS]) + self.kd * (ref.vel - x[VEL])
+
+    def invert(self, v: np.ndarray, psi: float) -> PositionCommand:
+        """Guarded inversion of (1b)-(2) at yaw ``psi`` [rad], then the limits (17).
+
+        Split from :meth:`__call__` so the loop can redo the yaw-dependent
+        inversion at the attitude rate while v is held at the position rate
+        (docs/decisions.md, D14).
+        """
         g = self.params.g
-        vg = v.copy()
+        vg = np.array(v, dtype=float)
         guarded = vg[2] + g < MIN_VERTICAL_RATIO * g
         if guarded:  # never ask for downward (or ~zero vertical) specific thrust
             vg[2] = (MIN_VERTICAL_RATIO - 1.0) * g
-        T, phi, theta = invert_acceleration(self.params, vg, float(x[8]))
+        T, phi, theta = invert_acceleration(self.params, vg, psi)
         T_l = min(T, self.T_max)  # (17) T_r <= T_max
         phi_l = min(max(phi, -self.eps_max), self.eps_max)  # (17) |phi_r| <= eps_max
         theta_l = min(max(theta, -self.eps_max), self.eps_max)  # (17) |theta_r| <= eps_max
         saturated = guarded or T_l != T or phi_l != phi or theta_l != theta
-        return PositionCommand(T=T_l, phi=phi_l, theta=theta_l, v=v, saturated=saturated)
+        return PositionCommand(T=T_l, phi=phi_l, theta=theta_l, v=np.asarray(v, dtype=float),
+                               saturated=saturated)

@@ -49,6 +49,7 @@ FAULT_AXES = ("phi", "theta")  # (28): yaw uncontrolled under fault
 POSITION_AXES = ("x", "y", "z")
 TRAJECTORY_KINDS = ("paper", "hover")
 SOLVERS = ("persistent", "rebuild")
+INVERSION_RATES = ("position", "attitude")  # D14: where the FL inversion (1b)-(2) is redone
 AXIS_HINTS = {"roll": "phi", "pitch": "theta", "yaw": "psi"}
 
 
@@ -285,7 +286,7 @@ def _hover_thrust_ratio() -> float:
 
 def _position(c: _Checker, data: Any) -> PositionGains:
     key = "controller.position"
-    m = c.mapping(key, data, ("kp", "kd", "eps_max_deg", "T_max_ratio"))
+    m = c.mapping(key, data, ("kp", "kd", "eps_max_deg", "T_max_ratio", "inversion"))
     d = PositionGains()
 
     def gain(k: str, v: Any) -> float:
@@ -305,7 +306,9 @@ def _position(c: _Checker, data: Any) -> PositionGains:
                                          f"m g / (4 K_T Omega_max^2) = {hover:.4f} of the "
                                          f"paper's vehicle, or it cannot hold altitude; "
                                          f"got {t_max:g}")
-    return PositionGains(kp=kp, kd=kd, eps_max=eps, T_max_ratio=t_max)  # type: ignore[arg-type]
+    inversion = c.opt(m, key, "inversion", d.inversion, c.choice, INVERSION_RATES)
+    return PositionGains(kp=kp, kd=kd, eps_max=eps, T_max_ratio=t_max,  # type: ignore[arg-type]
+                         inversion=inversion)
 
 
 def _controller(c: _Checker, data: Any, dt: float) -> ControllerSettings:
@@ -521,6 +524,7 @@ def scenario_to_dict(sc: Scenario) -> dict:
                 "kd": {a: float(k) for a, k in zip(POSITION_AXES, pos.kd, strict=True)},
                 "eps_max_deg": _degrees(pos.eps_max),
                 "T_max_ratio": float(pos.T_max_ratio),
+                "inversion": pos.inversion,
             },
         },
         "fdi": {"enabled": bool(sc.fdi.enabled), "beta": float(sc.fdi.beta)},

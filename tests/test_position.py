@@ -143,3 +143,19 @@ def test_fl_recovers_from_initial_offset():
     err, _ = _ideal_attitude_run(traj, 0.0, x0)
     assert err[0] > 0.3
     assert err[-1] < 0.02  # poles at ~e^{-1.6 t}, e^{-3.2 t}: ~1 % left after 4 s
+
+
+def test_invert_matches_call():
+    # D14: __call__ is virtual_acceleration followed by invert at the measured yaw
+    ctrl = PositionController(QuadParams(), PositionGains())
+    x = np.zeros(12)
+    x[:3] = (0.1, -0.2, 0.9)
+    x[3:6] = (0.3, 0.0, -0.1)
+    x[8] = 1.1
+    ref = RefPoint(pos=np.array([0.2, 0.1, 1.0]), vel=np.zeros(3), acc=np.array([0.5, 0, 0]))
+    a = ctrl(x, ref)
+    b = ctrl.invert(ctrl.virtual_acceleration(x, ref), 1.1)
+    assert (a.T, a.phi, a.theta) == (b.T, b.phi, b.theta)
+    c = ctrl.invert(a.v, 1.1 + 0.5)  # another yaw, same v: same thrust, other angles
+    assert c.T == pytest.approx(a.T)
+    assert abs(c.phi - a.phi) + abs(c.theta - a.theta) > 1e-3

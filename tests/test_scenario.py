@@ -307,3 +307,14 @@ def test_cli_validate_bad_file(tmp_path, case):
     assert res.stderr.count("\n") == 1  # one line
     for fragment in fragments:
         assert fragment in res.stderr
+
+
+def test_position_inversion_option(tmp_path):
+    # D14: controller.position.inversion is position (paper) or attitude
+    good = tmp_path / "inv.yaml"
+    good.write_text("name: inv\nduration: 1.0\ncontroller:\n  position: {inversion: attitude}\n")
+    assert load_scenario(good).controller.position.inversion == "attitude"
+    bad = tmp_path / "inv_bad.yaml"
+    bad.write_text("name: inv\nduration: 1.0\ncontroller:\n  position: {inversion: fast}\n")
+    with pytest.raises(ScenarioError, match=r"controller\.position\.inversion.*position, attitude"):
+        load_scenario(bad)

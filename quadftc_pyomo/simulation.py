@@ -105,7 +105,11 @@ LOG_COLUMNS = (
     + ["nmpc_ok", "nmpc_fallback", "nmpc_iterations"]
     + ["nmpc_update_ms", "nmpc_solve_ms", "nmpc_load_ms", "nmpc_ms"]
 )
-"""Columns of ``log.csv``: SI units, angles in rad, rotor speeds in rpm."""
+"""Columns of ``log.csv``: SI units, angles in rad, rotor speeds in rpm.
+
+``x_r, y_r, z_r`` are the reference trajectory at ``t``; ``phi_r, theta_r, T_r`` are the
+FL references in force (held at the position rate, D12).
+"""
 
 FDI_COLUMNS = (
     ["t"]
@@ -174,7 +178,10 @@ def simulate(
     x0 = traj.initial_state()
     plant = Plant(params, x0, dt=dt)
     position = PositionController(params, sc.controller.position)
+    reinvert = sc.controller.position.inversion == "attitude"
     attitude = AttitudeController(params, sc.controller)
+    if sc.fdi.enabled:  # build the fault models now, not inside the first fault step
+        attitude.prepare((1, 2, 3, 4))
     fdi = FDI(params, dt_fdi=rates.dt_fdi, beta=sc.fdi.beta, omega0=S.omega(x0))
     modes = ModeManager(params)
     rng = np.random.default_rng(sc.noise.seed)
@@ -222,6 +229,8 @@ def simulate(
                 pos_cmd = position(x, ref)
 
             if n % k_att == 0:  # attitude NMPC, held for 1/attitude_hz
+                if reinvert and n % k_pos != 0:  # D14: v held, inversion at the current yaw
+                    pos_cmd = position.invert(pos_cmd.v, float(x[8]))
                 if sc.fdi.enabled:
                     modes.commit(t)
                 mode = modes.mode
@@ -240,7 +249,8 @@ def simulate(
                         eta, w, np.array([pos_cmd.phi, pos_cmd.theta, ref.psi]), pos_cmd.T
                     )
                 speeds_ref = cmd.speeds_ref
-                rows.append(_log_row(t, x, ref, pos_cmd, cmd, plant, last_fdi, mode, params))
+                # log the reference trajectory at t, not the sample the FL controller holds
+                rows.append(_log_row(t, x, traj(t), pos_cmd, cmd, plant, last_fdi, mode, params))
                 if progress is not None:
                     progress((n + 1) / n_steps)
 

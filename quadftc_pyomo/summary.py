@@ -94,6 +94,7 @@ def summarize(sc, outcome, log, fdi_log, modes, fault_truth, solver_info, wall_s
             if (~faulty).any() else None,
             "max_abs_psi_fault_deg": float(np.rad2deg(np.max(np.abs(psi[faulty]))))
             if faulty.any() else None,
+            "max_abs_rate_rad_s": float(np.max(np.abs(log["wz"].to_numpy()))),
         }
         rotor = {
             "min_rpm": float(speeds.min()),

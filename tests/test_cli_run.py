@@ -1,0 +1,86 @@
+"""`python -m quadftc_pyomo run`: bad input, output files, atomic writes."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from quadftc_pyomo.runner import atomic_write_text
+from quadftc_pyomo.scenario import load_scenario
+from quadftc_pyomo.simulation import LOG_COLUMNS
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _cli(*args, cwd=ROOT):
+    return subprocess.run(
+        [sys.executable, "-m", "quadftc_pyomo", *args],
+        capture_output=True, text=True, cwd=cwd, timeout=300,
+    )
+
+
+def test_run_on_a_bad_file_exits_2_with_a_message(tmp_path):
+    bad = tmp_path / "typo.yaml"
+    bad.write_text("name: typo\nduraton: 4.0\n")
+    res = _cli("run", str(bad), "--out", str(tmp_path / "out"))
+    assert res.returncode == 2
+    assert "typo.yaml" in res.stderr and "duraton" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_on_a_missing_file_exits_2(tmp_path):
+    res = _cli("run", str(tmp_path / "nope.yaml"))
+    assert res.returncode == 2
+    assert "nope.yaml" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_run_bad_duration_override_exits_2(tmp_path):
+    res = _cli("run", "scenarios/nominal.yaml", "--duration", "-1", "--out", str(tmp_path))
+    assert res.returncode == 2 and "duration" in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_run_writes_every_output_file(tmp_path):
+    out = tmp_path / "run"
+    res = _cli("run", "scenarios/alpha_change.yaml", "--duration", "0.3", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "completed" in res.stdout
+    log = pd.read_csv(out / "log.csv")
+    assert list(log.columns) == LOG_COLUMNS
+    assert len(log) == 30  # 0.3 s at 100 Hz: one row per control step
+    fdi = pd.read_csv(out / "fdi.csv")
+    assert len(fdi) == 300  # 1 kHz
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["outcome"] == "completed"
+    for key in ("detections", "tracking", "nmpc", "wall_s"):
+        assert key in summary
+    assert set(summary["tracking"]) >= {"rms_m", "max_m"}
+    for mode in ("healthy", "faulty"):
+        assert set(summary["nmpc"][mode]) >= {
+            "n", "mean_ms", "median_ms", "p95_ms", "max_ms", "solver_failures"}
+    assert summary["nmpc"]["healthy"]["n"] == 30
+    resolved = load_scenario(out / "config.yaml")  # the resolved scenario loads back
+    assert resolved.duration == pytest.approx(0.3)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert {"pyomo", "casadi", "numpy", "git_revision", "solver"} <= set(manifest)
+    for fig in ("fig3_rotor_speeds", "fig4_residuals", "fig5_torques", "fig6_position",
+                "fig7_nmpc_time"):
+        assert (out / f"{fig}.png").stat().st_size > 1000
+    assert not list(out.glob(".*.tmp")), "temporary files left behind"
+
+
+def test_atomic_write_leaves_no_partial_file(tmp_path):
+    target = tmp_path / "summary.json"
+    target.write_text("old")
+
+    class Boom(str):
+        pass
+
+    with pytest.raises(TypeError):
+        atomic_write_text(target, 123)  # type: ignore[arg-type]  # fails mid-write
+    assert target.read_text() == "old"
+    assert list(tmp_path.iterdir()) == [target]

@@ -1,0 +1,71 @@
+"""Closed loop of Fig. 1 on shortened scenarios.
+
+The thresholds below guard the behaviour the paper claims (detection,
+isolation, estimation, tracking); they are not copied from a previous run.
+"""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from quadftc_pyomo.config import FaultEvent
+from quadftc_pyomo.scenario import load_scenario
+from quadftc_pyomo.simulation import Outcome, simulate
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_every_scenario_runs_on_a_short_horizon(path):
+    res = simulate(load_scenario(path), duration=0.2)
+    assert res.outcome is Outcome.COMPLETED
+    assert len(res.log) == 20
+    refs = res.log[[f"Omega{j}_r" for j in range(1, 5)]].to_numpy()
+    assert refs.min() >= 0.0 and refs.max() <= 22000.0
+
+
+def test_nominal_run_tracks_without_false_alarm():
+    res = simulate(load_scenario(ROOT / "scenarios" / "nominal.yaml"), duration=2.0)
+    s = res.summary
+    assert res.outcome is Outcome.COMPLETED
+    assert s["detections"] == [] and s["false_alarms"] == 0
+    assert s["tracking"]["rms_m"] < 0.05
+    assert s["nmpc"]["healthy"]["solver_failures"] == 0
+
+
+def test_stuck_rotor_is_detected_isolated_and_estimated():
+    sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
+    sc = replace(sc, faults=(FaultEvent(t=0.5, rotor=2, alpha=0.62),))
+    res = simulate(sc, duration=1.2)
+    assert res.outcome is Outcome.COMPLETED
+    (f,) = res.summary["faults"]
+    assert f["detected"] and f["rotor_isolated"] == 2
+    assert f["delay_s"] <= 0.02  # the paper's "two sampling periods"
+    assert abs(f["alpha_estimated"] - 0.62) < 0.01
+    assert res.summary["false_alarms"] == 0
+    # after reconfiguration the fault NMPC runs and the yaw is given up
+    assert res.summary["nmpc"]["faulty"]["n"] > 0
+    assert np.all(res.log.loc[res.log["t"] > 0.6, "mode_rotor"] == 2)
+
+
+def test_fdi_disabled_never_reconfigures():
+    sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
+    sc = replace(sc, faults=(FaultEvent(t=0.3, rotor=1, alpha=0.6),),
+                 fdi=replace(sc.fdi, enabled=False))
+    res = simulate(sc, duration=0.6)
+    assert res.summary["detections"] == []
+    assert np.all(res.log["mode_rotor"] == 0)
+
+
+def test_attitude_rate_inversion_helps_under_fast_yaw():
+    # D14: rotor 1 stuck low spins the yaw fast; redoing the inversion at the
+    # attitude rate must track better than the paper's 10 Hz inversion
+    sc = load_scenario(ROOT / "scenarios" / "low_stuck.yaml")
+    paper = simulate(sc).summary["tracking"]["rms_m"]
+    pos = replace(sc.controller.position, inversion="attitude")
+    better = simulate(replace(sc, controller=replace(sc.controller, position=pos))
+                      ).summary["tracking"]["rms_m"]
+    assert better < 0.5 * paper

@@ -2,7 +2,8 @@
 
 Runs ``scenarios/alpha_change.yaml`` on the persistent path (and once more on
 the rebuild path, the paper's way, for the timing claims), plus the other
-scenario files for the "various fault events" claims, then writes
+scenario files for the "various fault events" claims, and every faulty
+scenario once more with the FL inversion at the attitude rate (D14), then writes
 ``results/claims.csv`` and ``results/claims.md`` and regenerates
 ``docs/equations.md``. Every number comes from the runs' ``summary.json``.
 """
@@ -26,7 +27,7 @@ DETECTION_DELAY_S = 0.02  # paper Sec. 4: "within two sampling time periods"
 ALPHA_TOL = 0.01  # issue 4: estimate within 0.01 of the truth
 RMS_TARGET_M = 0.05  # issue 4: RMS position error target
 
-CLAIM_FIELDS = ("id", "claim", "paper", "reproduced", "holds", "kind", "source")
+CLAIM_FIELDS = ("id", "claim", "paper", "reproduced", "holds", "kind", "source", "note")
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class Claim:
     holds: str  # "yes", "no" or "n/a"
     kind: str = "result"
     source: str = ""
+    note: str = ""
 
 
 def _yes(cond: bool) -> str:
@@ -55,7 +57,8 @@ def _fault(summary: dict, k: int) -> dict | None:
     return faults[k] if k < len(faults) else None
 
 
-def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict]) -> list[Claim]:
+def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
+                 improved: dict[str, dict] | None = None) -> list[Claim]:
     """Claims of the paper checked against the runs' summaries.
 
     Parameters
@@ -66,7 +69,10 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict]) -> l
         summary.json of alpha_change on the rebuild path (timing claims).
     others : dict
         summary.json of other scenarios, by scenario name.
+    improved : dict, optional
+        summary.json of the scenarios run with ``inversion: attitude`` (D14), by name.
     """
+    improved = improved or {}
     src = "alpha_change"
     rows: list[Claim] = []
     fa = main.get("false_alarms")
@@ -80,10 +86,22 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict]) -> l
     for k, (f, label) in enumerate(((f1, "stuck at previous speed at 2.5 s"),
                                     (f2, "stuck value change at 3.0 s"))):
         delay = f["delay_s"] if f else None
+        note = ""
+        if f and f["hold"] and delay is not None and delay > DETECTION_DELAY_S:
+            beta = main["fdi"]["beta"]
+            a = f["alpha_true"]
+            step = ((a * a + beta) ** 0.5 - a) * main["omega_max_rpm"]
+            note = (f"A rotor stuck at its own current speed gives no residual: (36) is zero "
+                    f"until the reference moves away. Detection (41)-(42) needs a squared-"
+                    f"speed mismatch of beta Omega_max^2, i.e. rotor 4's reference {step:.0f} "
+                    f"rpm above the stuck {a * main['omega_max_rpm']:.0f} rpm; in this run "
+                    f"the NMPC's reference got there after {delay:.3f} s, and the FDI "
+                    f"fired on that sample.")
         rows.append(Claim(
             f"C{2 + 3 * k}", f"Fault event '{label}' detected within 0.02 s",
             "<= 0.02 s", _fmt(delay, ".3f", " s") if f and f["detected"] else "not detected",
-            _yes(delay is not None and delay <= DETECTION_DELAY_S + 1e-9), source=src))
+            _yes(delay is not None and delay <= DETECTION_DELAY_S + 1e-9), source=src,
+            note=note))
         rows.append(Claim(
             f"C{3 + 3 * k}", f"Stuck rotor isolated after '{label}'", "rotor 4",
             f"rotor {f['rotor_isolated']}" if f and f["detected"] else "not isolated",
@@ -147,7 +165,10 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict]) -> l
         rows.append(Claim(
             "T4", "Fault NMPC slower than healthy NMPC (N_f = 8 > N_p = 5, yaw model (26))",
             f"{PAPER_FAULT_MS / PAPER_HEALTHY_MS:.2f}x", f"{ratio:.2f}x (persistent)",
-            _yes(ratio > 1.0), kind="timing", source=src))
+            _yes(ratio > 1.0), kind="timing", source=src,
+            note="On the persistent path a step costs about one IPOPT call plus 1-2 warm-"
+                 "started iterations, whatever N; the paper's cost grew with the model size."
+            if ratio <= 1.0 else ""))
 
     # ---- other scenarios: various stuck values and a change of stuck rotor
     for k, (name, s) in enumerate(sorted(others.items())):
@@ -164,9 +185,25 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict]) -> l
         tr = s["tracking"]
         desc += f"; RMS {_fmt(_cm(tr['rms_m']), '.2f', ' cm')}; {s['false_alarms']} false alarm(s)"
         rows.append(Claim(
-            f"S{k + 1}", f"Scenario {name}: every fault detected, isolated and estimated",
+            f"S{k + 1}", f"Scenario {name}: every fault detected, isolated and estimated; "
+            "tracking kept (RMS < 5 cm)",
             "various stuck values and stuck rotors (abstract)", desc,
-            _yes(ok and s["false_alarms"] == 0), source=name))
+            _yes(ok and s["false_alarms"] == 0 and tr["rms_m"] is not None
+                 and tr["rms_m"] < RMS_TARGET_M), source=name))
+
+    # ---- improvement D14: FL inversion at the attitude rate
+    for k, name in enumerate(sorted(improved)):
+        base = main if name == "alpha_change" else others.get(name)
+        if base is None:
+            continue
+        a, b = base["tracking"], improved[name]["tracking"]
+        rows.append(Claim(
+            f"I{k + 1}", f"Scenario {name} with the FL inversion at 100 Hz (D14)",
+            "n/a (not in the paper)",
+            f"RMS {_fmt(_cm(a['rms_m']), '.2f')} -> {_fmt(_cm(b['rms_m']), '.2f')} cm, "
+            f"max {_fmt(_cm(a['max_m']), '.2f')} -> {_fmt(_cm(b['max_m']), '.2f')} cm; "
+            f"yaw rate up to {_fmt(base.get('yaw', {}).get('max_abs_rate_rad_s'), '.1f')} rad/s",
+            "n/a", kind="improvement", source=f"{name}_d14"))
     return rows
 
 
@@ -196,13 +233,35 @@ def claims_markdown(rows: list[Claim], header: str = "") -> str:
         out += [header, ""]
     out += ["| id | claim | paper | this package | holds |", "| --- | --- | --- | --- | --- |"]
     for r in rows:
-        out.append(f"| {r.id} | {r.claim} | {r.paper} | {r.reproduced} | {r.holds} |")
+        cells = (r.id, r.claim, r.paper, r.reproduced, r.holds)
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    notes = [r for r in rows if r.note]
+    if notes:
+        out += ["", "## Notes", ""]
+        out += [f"- **{r.id}.** {r.note}" for r in notes]
     return "\n".join(out) + "\n"
+
+
+def with_attitude_rate_inversion(sc):
+    """The same scenario with the FL inversion redone at the attitude rate (D14)."""
+    from dataclasses import replace
+
+    pos = replace(sc.controller.position, inversion="attitude")
+    return replace(sc, name=f"{sc.name}_d14", controller=replace(sc.controller, position=pos))
+
+
+def _solver_line(summary: dict) -> str:
+    info = summary.get("solver", {})
+    if not info:
+        return ""
+    return (f"Closed-loop runs: {info.get('path', '?')} path, IPOPT "
+            f"{info.get('ipopt_version', '?')} through {info.get('route', '?')}.")
 
 
 def main(argv: list[str] | None = None) -> int:
     from .equations import main as equations_main
     from .runner import atomic_write_text, run
+    from .scenario import load_scenario
 
     ap = argparse.ArgumentParser(prog="python -m quadftc_pyomo.reproduce")
     ap.add_argument("--out", default="results")
@@ -210,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     scen = ROOT / "scenarios"
+    others: dict[str, dict] = {}
+    improved: dict[str, dict] = {}
     try:
         main_res = run(scen / "alpha_change.yaml", out / "alpha_change", solver="persistent")
         print(f"alpha_change (persistent): {main_res.summary['outcome']}")
@@ -218,21 +279,23 @@ def main(argv: list[str] | None = None) -> int:
             rb = run(scen / "alpha_change.yaml", out / "alpha_change_rebuild", solver="rebuild")
             rebuild = rb.summary
             print(f"alpha_change (rebuild): {rb.summary['outcome']}")
-        others = {}
         for path in sorted(scen.glob("*.yaml")):
-            if path.stem == "alpha_change":
-                continue
-            res = run(path, out / path.stem, solver="persistent")
-            others[path.stem] = res.summary
-            print(f"{path.stem}: {res.summary['outcome']}")
+            sc = load_scenario(path)
+            if path.stem != "alpha_change":
+                res = run(sc, out / path.stem, solver="persistent")
+                others[path.stem] = res.summary
+                print(f"{path.stem}: {res.summary['outcome']}")
+            if sc.faults:
+                d14 = with_attitude_rate_inversion(sc)
+                res = run(d14, out / d14.name, solver="persistent", figures=False)
+                improved[path.stem] = res.summary
+                print(f"{d14.name}: {res.summary['outcome']}")
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
-    rows = paper_claims(main_res.summary, rebuild, others)
-    solver = main_res.summary.get("solver", {})
-    header = f"IPOPT: {solver.get('ipopt', solver)}" if solver else ""
+    rows = paper_claims(main_res.summary, rebuild, others, improved)
     atomic_write_text(out / "claims.csv", claims_csv(rows))
-    atomic_write_text(out / "claims.md", claims_markdown(rows, header))
+    atomic_write_text(out / "claims.md", claims_markdown(rows, _solver_line(main_res.summary)))
     print(out / "claims.md")
     return equations_main([])
 

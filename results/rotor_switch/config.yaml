@@ -1,0 +1,63 @@
+# Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
+# from /work/main/scenarios/rotor_switch.yaml. Schema: docs/scenario.md
+name: rotor_switch
+description: Rotor 2 stuck at 0.70 from 2.0 s, then rotor 4 stuck at 0.66 from 3.0
+  s to 4.5 s.
+duration: 4.5
+rates:
+  plant_hz: 1000.0
+  attitude_hz: 100.0
+  position_hz: 10.0
+  fdi_hz: 1000.0
+trajectory:
+  kind: paper
+controller:
+  solver: persistent
+  healthy:
+    horizon: 5
+    Q_eta:
+      phi: 1.0
+      theta: 1.0
+      psi: 1.0
+    Q_dtau:
+      phi: 0.1
+      theta: 0.1
+      psi: 0.1
+  fault:
+    horizon: 8
+    Q_eta:
+      phi: 1.0
+      theta: 1.0
+    Q_dtau:
+      phi: 0.1
+      theta: 0.1
+  ipopt:
+    max_iter: 100
+    tol: 1.0e-08
+    acceptable_tol: 1.0e-06
+    print_level: 0
+  position:
+    kp:
+      x: 4.0
+      y: 4.0
+      z: 4.0
+    kd:
+      x: 4.0
+      y: 4.0
+      z: 4.0
+    eps_max_deg: 30.0
+    T_max_ratio: 0.9
+    inversion: position
+fdi:
+  enabled: true
+  beta: 0.01
+noise:
+  gyro_std: 0.0
+  seed: 0
+faults:
+- t: 2.0
+  rotor: 2
+  alpha: 0.7
+- t: 3.0
+  rotor: 4
+  alpha: 0.66

@@ -1,0 +1,74 @@
+"""results/claims.* are what `make reproduce` produces from the code (timings excepted)."""
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import pytest
+
+from quadftc_pyomo.reproduce import (
+    CLAIM_FIELDS,
+    claims_csv,
+    paper_claims,
+    with_attitude_rate_inversion,
+)
+from quadftc_pyomo.runner import run
+from quadftc_pyomo.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "results"
+SCENARIOS = {p.stem: load_scenario(p) for p in sorted((ROOT / "scenarios").glob("*.yaml"))}
+OTHERS = sorted(n for n in SCENARIOS if n != "alpha_change")
+FAULTY = sorted(n for n, sc in SCENARIOS.items() if sc.faults)
+
+
+def _rows(text: str) -> list[dict]:
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def _committed() -> list[dict]:
+    path = RESULTS / "claims.csv"
+    if not path.exists():
+        pytest.fail("results/claims.csv missing: run `make reproduce` and commit results/")
+    return _rows(path.read_text())
+
+
+def _non_timing(rows: list[dict]) -> list[dict]:
+    return [r for r in rows if r["kind"] != "timing"]
+
+
+def _summary(name: str) -> dict:
+    return json.loads((RESULTS / name / "summary.json").read_text())
+
+
+def test_claims_table_has_its_columns_and_every_claim():
+    rows = _committed()
+    assert tuple(rows[0]) == CLAIM_FIELDS
+    ids = {r["id"] for r in rows}
+    assert {"C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10"} <= ids
+    assert {"T1", "T2", "T3"} <= ids
+    assert {"S1", "I1"} <= ids
+    assert all(r["holds"] in ("yes", "no", "n/a") for r in rows)
+
+
+def test_committed_claims_follow_from_committed_summaries():
+    rebuild = RESULTS / "alpha_change_rebuild" / "summary.json"
+    rows = paper_claims(
+        _summary("alpha_change"),
+        json.loads(rebuild.read_text()) if rebuild.exists() else None,
+        {name: _summary(name) for name in OTHERS},
+        {name: _summary(f"{name}_d14") for name in FAULTY},
+    )
+    assert _rows(claims_csv(rows)) == _committed()
+
+
+def test_fresh_runs_reproduce_the_committed_claims(tmp_path):
+    # guards against change: a fresh run of every scenario (persistent path)
+    # must give the committed non-timing claims to the printed precision
+    main = run(SCENARIOS["alpha_change"], solver="persistent").summary
+    others = {n: run(SCENARIOS[n], solver="persistent").summary for n in OTHERS}
+    improved = {n: run(with_attitude_rate_inversion(SCENARIOS[n]), solver="persistent").summary
+                for n in FAULTY}
+    fresh = _non_timing(_rows(claims_csv(paper_claims(main, None, others, improved))))
+    assert fresh == _non_timing(_committed())

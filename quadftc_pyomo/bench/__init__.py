@@ -1,8 +1,8 @@
 """Solver-timing benchmark against the paper (``python -m quadftc_pyomo bench``).
 
 One closed-loop run of a scenario gives the sequence of NMPC problems
-(:mod:`.sequence`); the same problems are then solved, in one process and
-interleaved step by step (:mod:`.runner`), by the package's ``rebuild`` and
+(:mod:`.sequence`); the same problems are then solved, in one process, one
+path after another (:mod:`.runner`), by the package's ``rebuild`` and
 ``persistent`` paths, by do-mpc (:mod:`.dompc_nlp`, optional) and by the NLP
 written directly in CasADi (:mod:`.direct_casadi`, the floor). Results:
 ``timings.csv``, ``timings.md``, ``timings_steps.csv`` and two figures
@@ -18,7 +18,7 @@ from dataclasses import replace
 from ..errors import UserError
 from ..params import QuadParams
 from . import report as rp
-from .runner import FLOOR, run_sequence
+from .runner import FLOOR, ROUNDS, run_sequence
 from .sequence import KINDS, problems_from_log, split
 
 HORIZONS = (5, 8, 10, 20, 40)
@@ -60,6 +60,7 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False, echo=print)
     from .profile import profile_persistent
 
     params = QuadParams()
+    rounds = 1 if quick else ROUNDS
     t0 = time.perf_counter()
     echo(f"bench: closed-loop run of {scenario_path} ...")
     sc, seqs = closed_loop_problems(scenario_path, params)
@@ -79,7 +80,7 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False, echo=print)
                 rows.append(rp.skipped_row("scenario", p, kind, N, "no step in this mode"))
             continue
         echo(f"bench: {kind} sequence, {len(seq)} steps, paths {', '.join(paths)} ...")
-        recs = run_sequence(seq, kind, settings[kind], paths, params, ipopt)
+        recs = run_sequence(seq, kind, settings[kind], paths, params, ipopt, rounds=rounds)
         for p in SCENARIO_PATHS:
             if p in recs:
                 rows.append(rp.stats_row("scenario", recs[p], recs[FLOOR]))
@@ -92,7 +93,8 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False, echo=print)
             continue
         for N in QUICK_HORIZONS if quick else HORIZONS:
             echo(f"bench: horizon {N}, {kind} ...")
-            recs = run_sequence(seq, kind, settings[kind], list(HORIZON_PATHS), params, ipopt, N)
+            recs = run_sequence(seq, kind, settings[kind], list(HORIZON_PATHS), params, ipopt, N,
+                                rounds=rounds)
             for p in HORIZON_PATHS:
                 rows.append(rp.stats_row("horizon", recs[p], recs[FLOOR]))
 
@@ -103,7 +105,7 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False, echo=print)
     extra = {
         "command": "python -m quadftc_pyomo bench --scenario "
                    f"{scenario_path} --out {out}" + (" --quick" if quick else ""),
-        "scenario": scenario_path, "quick": quick,
+        "scenario": scenario_path, "quick": quick, "rounds": rounds,
         "n_healthy": len(seqs["healthy"]), "n_fault": len(seqs["fault"]),
         "profile": profile, "targets": rp.targets(df),
     }  # fmt: skip

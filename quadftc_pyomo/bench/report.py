@@ -79,8 +79,10 @@ def steps_frame(records: list[Record]) -> pd.DataFrame:
     """Per-step raw data of the scenario-horizon runs (``timings_steps.csv``)."""
     out = []
     for r in records:
-        for pr, o, du in zip(r.steps, r.outcomes, r.du, strict=True):
-            out.append({"path": r.path, "nmpc": r.kind, "horizon": r.horizon, "step": pr.step,
+        rounds = r.rounds or [0] * len(r.outcomes)
+        for pr, o, du, rnd in zip(r.steps, r.outcomes, r.du, rounds, strict=True):
+            out.append({"path": r.path, "nmpc": r.kind, "horizon": r.horizon, "round": rnd,
+                        "step": pr.step,
                         "t": pr.t, "ok": o.ok, "iterations": o.iterations,
                         "total_ms": o.total_ms, "update_ms": o.update_ms,
                         "solve_ms": o.solve_ms, "load_ms": o.load_ms,
@@ -161,7 +163,10 @@ def markdown(df: pd.DataFrame, info: dict, extra: dict) -> str:
         f"`{extra['scenario']}` ({extra['n_healthy']} healthy and {extra['n_fault']} fault "
         f"steps{', quick subset' if extra['quick'] else ''}). Method: docs/benchmark.md. "
         "Times are wall times of one solve call as seen by the benchmark (model building "
-        "and solver creation excluded), all paths interleaved step by step in one process."
+        "and solver creation excluded); in one process, after an untimed warm-up, each fast "
+        f"path replays the whole sequence {extra['rounds']} time(s), the paths taking turns "
+        "in a rotating order so that the machine's slow spells fall on all of them; `n` "
+        "counts the solves of all rounds. `rebuild` replays once."
     )
     lines += ["", "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), ""]
     heads = ["path", "NMPC", "N", "n", "fail", "mean", "median", "p95", "p99", "max",
@@ -242,7 +247,7 @@ def plot_per_step(steps: pd.DataFrame, path: str) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, kind in zip(axes, ("healthy", "fault"), strict=True):
-        sub = steps[steps.nmpc == kind]
+        sub = steps[(steps.nmpc == kind) & (steps["round"] == 0)]  # one replay per path
         for name in PATH_ORDER:
             s = sub[sub.path == name]
             if not s.empty:

@@ -26,6 +26,12 @@ from .sequence import Problem, contiguous
 WARMUP = 30
 """Problems replayed untimed by each path before its timed replay."""
 
+ROUNDS = 5
+"""Timed replays of the whole sequence by each fast path (see :func:`run_sequence`)."""
+
+SINGLE_ROUND = ("rebuild",)
+"""Paths timed on one replay only: ~25x slower than the rest, their ratio needs no more."""
+
 FLOOR = "direct_casadi"
 """Reference path for the agreement check and the floor ratio."""
 
@@ -40,6 +46,7 @@ class Record:
     steps: list[Problem] = field(default_factory=list)
     outcomes: list[StepOutcome] = field(default_factory=list)
     du: list[float] = field(default_factory=list)  # |u - u_floor|_inf per step, NaN if n/a
+    rounds: list[int] = field(default_factory=list)  # replay round of each outcome
 
     def array(self, attr: str) -> np.ndarray:
         return np.array([getattr(o, attr) for o in self.outcomes], dtype=float)
@@ -70,8 +77,15 @@ def run_sequence(
     params: QuadParams,
     ipopt: IpoptSettings,
     horizon: int | None = None,
+    rounds: int = ROUNDS,
 ) -> dict[str, Record]:
     """Solve ``problems`` (one NMPC kind) with every path in ``paths``.
+
+    Each fast path replays the whole sequence ``rounds`` times, the paths
+    taking turns in a rotating order (round r starts with path r), so that a
+    slow spell of the machine falls on every path alike and the ratios
+    between paths, measured in the same run, stay meaningful. The paths of
+    :data:`SINGLE_ROUND` replay once. Statistics pool all rounds.
 
     Parameters
     ----------
@@ -84,6 +98,8 @@ def run_sequence(
         Path names; :data:`FLOOR` must be among them for the agreement check.
     horizon : int, optional
         Overrides the horizon (horizon-scaling runs).
+    rounds : int
+        Timed replays per fast path.
 
     Returns
     -------
@@ -98,15 +114,28 @@ def run_sequence(
             if (name, pr.rotor) not in solvers:
                 solvers[name, pr.rotor] = make(st, kind, pr.rotor or 4)
     recs = {name: Record(name, kind, int(st.horizon)) for name in paths}
+
+    def timed(name: str, r: int) -> None:
+        rec = recs[name]
+        rec.steps += problems
+        rec.outcomes += _replay(solvers, name, problems)
+        rec.rounds += [r] * len(problems)
+
     for name in paths:
         _replay(solvers, name, problems[:WARMUP])  # warm-up, untimed
-        rec = recs[name]
-        rec.steps = list(problems)
-        rec.outcomes = _replay(solvers, name, problems)
+    for name in paths:
+        if name in SINGLE_ROUND:
+            timed(name, 0)
+    fast = [name for name in paths if name not in SINGLE_ROUND]
+    for r in range(max(1, rounds)):
+        k = r % len(fast) if fast else 0
+        for name in fast[k:] + fast[:k]:
+            timed(name, r)
     floor = recs.get(FLOOR)
+    n = len(problems)
     for rec in recs.values():
         for k, out in enumerate(rec.outcomes):
-            ref = floor.outcomes[k] if floor is not None else None
+            ref = floor.outcomes[k % n] if floor is not None else None
             ok = out.ok and ref is not None and ref.ok
             rec.du.append(float(np.max(np.abs(out.u - ref.u))) if ok else float("nan"))
     return recs

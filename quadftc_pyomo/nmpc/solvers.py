@@ -117,6 +117,16 @@ def ipopt_options(ipopt: IpoptSettings, warm: bool) -> dict:
     return opts
 
 
+def _dotted(version) -> str:
+    """``(3, 14, 19, 0)`` -> ``"3.14.19"``; anything else as text."""
+    if isinstance(version, tuple) and version and all(isinstance(v, int) for v in version):
+        parts = list(version)
+        while len(parts) > 3 and parts[-1] == 0:
+            parts.pop()
+        return ".".join(map(str, parts))
+    return str(version)
+
+
 def casadi_ipopt_info() -> dict:
     """Where casadi's bundled IPOPT lives and its version (from the library name)."""
     libs = sorted(glob.glob(os.path.join(os.path.dirname(ca.__file__), "libipopt.so.*.*.*")))
@@ -272,7 +282,7 @@ class RebuildSolver(_Base):
         if self.use_exe:
             exe = self._exe.executable()
             self.info = {"path": "rebuild", "route": "Pyomo SolverFactory('ipopt') executable",
-                         "ipopt_path": str(exe), "ipopt_version": str(self._exe.version())}
+                         "ipopt_path": str(exe), "ipopt_version": _dotted(self._exe.version())}
         else:
             self.info = {"path": "rebuild",
                          "route": "Pyomo NL writer + casadi.NlpBuilder.import_nl + "
@@ -367,8 +377,10 @@ class RebuildSolver(_Base):
         from pyomo.opt import TerminationCondition as TC
 
         t1 = time.perf_counter()
+        # no warmstart=: the NL file carries the Vars' values as the initial point, and
+        # Pyomo's IPOPT plugin passes unknown keywords on to the NL writer, which rejects them
         res = self._exe.solve(
-            self.model, warmstart=True, load_solutions=False, tee=False,
+            self.model, load_solutions=False, tee=False,
             options=ipopt_options(self.ipopt, warm=False),
         )  # fmt: skip
         t2 = time.perf_counter()

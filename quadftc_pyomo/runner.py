@@ -205,6 +205,11 @@ def run_cli(args) -> int:
             print(f"  NMPC {mode}: n = {b['n']}, median {b['median_ms']:.2f} ms, "
                   f"p95 {b['p95_ms']:.2f} ms, max {b['max_ms']:.2f} ms, "
                   f"failures {b['solver_failures']}")
+    failures = sum(s["nmpc"][m]["solver_failures"] or 0 for m in ("healthy", "faulty"))
+    if failures:
+        print(f"warning: {failures} NMPC solve(s) failed (IPOPT did not converge or returned "
+              "an infeasible point); the safe command of docs/nmpc.md (D6) was sent instead. "
+              "Column nmpc_fallback of log.csv marks those steps.", file=sys.stderr)
     if result.outcome is not Outcome.COMPLETED:
         print(f"error: {result.outcome.message}; the partial results were written to {out}/",
               file=sys.stderr)

@@ -84,3 +84,15 @@ def test_atomic_write_leaves_no_partial_file(tmp_path):
         atomic_write_text(target, 123)  # type: ignore[arg-type]  # fails mid-write
     assert target.read_text() == "old"
     assert list(tmp_path.iterdir()) == [target]
+
+
+def test_run_with_a_failing_solver_warns_and_keeps_results(tmp_path):
+    sc = tmp_path / "fail.yaml"
+    sc.write_text("name: fail\nduration: 0.2\ncontroller:\n  ipopt: {max_iter: 1}\n")
+    out = tmp_path / "out"
+    res = _cli("run", str(sc), "--out", str(out), "--no-figures")
+    assert "Traceback" not in res.stderr
+    assert "NMPC solve(s) failed" in res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["nmpc"]["healthy"]["solver_failures"] > 0
+    assert (out / "log.csv").exists()

@@ -69,3 +69,30 @@ def test_attitude_rate_inversion_helps_under_fast_yaw():
     better = simulate(replace(sc, controller=replace(sc.controller, position=pos))
                       ).summary["tracking"]["rms_m"]
     assert better < 0.5 * paper
+
+
+def test_failing_solver_is_survived_and_counted():
+    # IPOPT limited to one iteration: every solve fails, the safe command (D6) is
+    # sent, the failures are counted, and no reference leaves [0, Omega_max]
+    sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
+    ctrl = replace(sc.controller, ipopt=replace(sc.controller.ipopt, max_iter=1))
+    res = simulate(replace(sc, controller=ctrl), duration=0.3)
+    assert res.outcome in (Outcome.COMPLETED, Outcome.DIVERGED)
+    assert len(res.log) > 0
+    assert res.summary["nmpc"]["healthy"]["solver_failures"] == len(res.log)
+    assert res.log["nmpc_fallback"].all() and not res.log["nmpc_ok"].any()
+    refs = res.log[[f"Omega{j}_r" for j in range(1, 5)]].to_numpy()
+    assert refs.min() >= 0.0 and refs.max() <= 22000.0
+
+
+def test_interrupted_run_keeps_what_it_computed():
+    sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
+
+    def stop_halfway(frac):
+        if frac >= 0.5:
+            raise KeyboardInterrupt
+
+    res = simulate(sc, duration=0.4, progress=stop_halfway)
+    assert res.outcome is Outcome.INTERRUPTED
+    assert res.summary["outcome"] == "interrupted"
+    assert 0 < len(res.log) < 40

@@ -259,8 +259,9 @@ def _solver_line(summary: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .atomic import atomic_write_text
     from .equations import main as equations_main
-    from .runner import atomic_write_text, run
+    from .runner import run
     from .scenario import load_scenario
 
     ap = argparse.ArgumentParser(prog="python -m quadftc_pyomo.reproduce")

@@ -16,13 +16,13 @@ import difflib
 import math
 import os
 import re
-import tempfile
 from collections.abc import Callable, Mapping
 from typing import Any, NoReturn
 
 import yaml
 
 from . import __version__
+from .atomic import atomic_write_text
 from .config import (
     HOLD,
     ControllerSettings,
@@ -551,16 +551,4 @@ def dump_scenario(sc: Scenario, path: str | os.PathLike) -> None:
               f"{__version__}\n# from {sc.source or '<unknown>'}. Schema: docs/scenario.md\n")
     text = header + yaml.safe_dump(scenario_to_dict(sc), sort_keys=False,
                                    default_flow_style=False, allow_unicode=True)
-    folder = os.path.dirname(os.path.abspath(dest))
-    fd, tmp = tempfile.mkstemp(prefix=".scenario-", suffix=".yaml.tmp", dir=folder)
-    try:
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a results file is for everyone to read
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, dest)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    atomic_write_text(dest, text)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.runner import atomic_write_text
+from quadftc_pyomo.atomic import atomic_write_text
 from quadftc_pyomo.scenario import load_scenario
 from quadftc_pyomo.simulation import LOG_COLUMNS
 
@@ -76,14 +76,15 @@ def test_run_writes_every_output_file(tmp_path):
 def test_atomic_write_leaves_no_partial_file(tmp_path):
     target = tmp_path / "summary.json"
     target.write_text("old")
-
-    class Boom(str):
-        pass
-
     with pytest.raises(TypeError):
         atomic_write_text(target, 123)  # type: ignore[arg-type]  # fails mid-write
     assert target.read_text() == "old"
     assert list(tmp_path.iterdir()) == [target]
+
+
+def test_result_files_are_readable_by_everyone(tmp_path):
+    path = atomic_write_text(tmp_path / "x.csv", "a,b\n")
+    assert path.stat().st_mode & 0o777 == 0o644
 
 
 def test_run_with_a_failing_solver_warns_and_keeps_results(tmp_path):

@@ -15,6 +15,7 @@ import os
 import time
 from dataclasses import replace
 
+from ..atomic import atomic_write_text
 from ..errors import UserError
 from ..params import QuadParams
 from . import report as rp
@@ -117,11 +118,11 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False, echo=print)
         "per_step": os.path.join(out, "timings_per_step.png"),
         "horizon": os.path.join(out, "timings_horizon.png"),
     }
-    rp.atomic_write_text(files["csv"], df.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(files["csv"], df.to_csv(index=False, float_format="%.6g"))
     steps = rp.steps_frame(step_records)
-    rp.atomic_write_text(files["steps"], steps.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(files["steps"], steps.to_csv(index=False, float_format="%.6g"))
     md = rp.markdown(df, info, extra)
-    rp.atomic_write_text(files["md"], md)
+    atomic_write_text(files["md"], md)
     rp.plot_per_step(steps, files["per_step"])
     rp.plot_horizon(df, files["horizon"])
     echo(md)

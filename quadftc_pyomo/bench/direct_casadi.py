@@ -23,7 +23,7 @@ import numpy as np
 from .. import allocation as al
 from ..config import IpoptSettings, NMPCSettings
 from ..nmpc.model import PITCH_BOUND, euler_step
-from ..nmpc.solvers import ACCEPTED, ipopt_options
+from ..nmpc.solvers import ACCEPTED, bind_buffers, ipopt_options
 from ..params import FaultAllocation, QuadParams
 from .paths import StepOutcome
 from .sequence import Problem
@@ -151,14 +151,7 @@ class DirectNMPC:
                "ubg": self.ubg, "lam_x0": self._lam_x0, "lam_g0": self._lam_g0}  # fmt: skip
         outs = {"x": self._x, "f": self._f, "g": self._g, "lam_x": self._lam_x,
                 "lam_g": self._lam_g, "lam_p": self._lam_p}  # fmt: skip
-        self._fns = []
-        for fn in (cold, warm):
-            buf, run = fn.buffer()
-            for i, name in enumerate(fn.name_in()):
-                buf.set_arg(i, memoryview(ins[name]))
-            for i, name in enumerate(fn.name_out()):
-                buf.set_res(i, memoryview(outs[name]))
-            self._fns.append((fn, buf, run))
+        self._fns = [(fn, *bind_buffers(fn, ins, outs)) for fn in (cold, warm)]
         self._has_warm = False
         self.last_x: np.ndarray | None = None
         self.info = {"path": self.name, "route": "casadi.nlpsol(ipopt) on a hand-written SX NLP"}

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import os
 import platform
-import tempfile
 
 import numpy as np
 import pandas as pd
 
+from ..atomic import atomic_savefig
 from .runner import FLOOR, Record
 
 PAPER_MS = {"healthy": 49.5, "fault": 60.0}
@@ -88,35 +88,6 @@ def steps_frame(records: list[Record]) -> pd.DataFrame:
                         "solve_ms": o.solve_ms, "load_ms": o.load_ms,
                         "du_vs_floor": du})  # fmt: skip
     return pd.DataFrame(out)
-
-
-# ------------------------------------------------------------------ atomic writes
-def atomic_write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder."""
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", dir=folder)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_savefig(fig, path: str) -> None:
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=folder)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 # ------------------------------------------------------------------ environment
@@ -261,7 +232,7 @@ def plot_per_step(steps: pd.DataFrame, path: str) -> None:
     axes[0].set_ylabel("solve time per step [ms]")
     axes[1].legend(fontsize=8)
     fig.tight_layout()
-    atomic_savefig(fig, path)
+    atomic_savefig(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -287,5 +258,5 @@ def plot_horizon(df: pd.DataFrame, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    atomic_savefig(fig, path)
+    atomic_savefig(fig, path, dpi=120)
     plt.close(fig)

@@ -127,6 +127,21 @@ def _dotted(version) -> str:
     return str(version)
 
 
+def bind_buffers(fn: ca.Function, ins: dict, outs: dict) -> tuple:
+    """Bind numpy arrays to the inputs and outputs of ``fn`` by name.
+
+    Returns ``(buffer, run)`` of :meth:`casadi.Function.buffer`: ``run()``
+    evaluates ``fn`` reading ``ins`` and writing ``outs`` in place, with no
+    DM conversion per call.
+    """
+    buf, run = fn.buffer()
+    for i, name in enumerate(fn.name_in()):
+        buf.set_arg(i, memoryview(ins[name]))
+    for i, name in enumerate(fn.name_out()):
+        buf.set_res(i, memoryview(outs[name]))
+    return buf, run
+
+
 def casadi_ipopt_info() -> dict:
     """Where casadi's bundled IPOPT lives and its version (from the library name)."""
     libs = sorted(glob.glob(os.path.join(os.path.dirname(ca.__file__), "libipopt.so.*.*.*")))
@@ -184,14 +199,7 @@ class PersistentSolver(_Base):
                "ubg": c.ubg, "lam_x0": self._lam_x0, "lam_g0": self._lam_g0}  # fmt: skip
         outs = {"x": self._x, "f": self._f, "g": self._g, "lam_x": self._lam_x,
                 "lam_g": self._lam_g, "lam_p": self._lam_p}  # fmt: skip
-        self._fns = []
-        for fn in (cold, warm):
-            buf, run = fn.buffer()
-            for i, name in enumerate(fn.name_in()):
-                buf.set_arg(i, memoryview(ins[name]))
-            for i, name in enumerate(fn.name_out()):
-                buf.set_res(i, memoryview(outs[name]))
-            self._fns.append((fn, buf, run))
+        self._fns = [(fn, *bind_buffers(fn, ins, outs)) for fn in (cold, warm)]
         xi, pi = c.x_index, c.p_index
         self._pi = (pi["eta_meas"], pi["omega_meas"], pi["eta_ref"], pi["T_r"], pi["u_prev"])
         self._pi_alpha = pi.get("Omega_alpha_sq")

@@ -97,6 +97,15 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
                     f"rpm above the stuck {a * main['omega_max_rpm']:.0f} rpm; in this run "
                     f"the NMPC's reference got there after {delay:.3f} s, and the FDI "
                     f"fired on that sample.")
+            bw = f.get("beta_for_window")
+            nominal = main["fdi"].get("max_norm_d_before_fault")
+            if bw is not None and nominal is not None:
+                b_nom = nominal / (2.0 ** 0.5 * main["fdi"]["omega_max_sq_rpm2"])
+                note += (f" Within 0.02 s the largest ||d|| was {bw / beta:.2f} gamma: the "
+                         f"paper's 0.02 s would hold with beta < {bw:.4f} instead of {beta:g}; "
+                         f"the largest ||d|| of the nominal phase corresponds to beta = "
+                         f"{b_nom:.1e} (noise-free model), so such a beta raises no false "
+                         f"alarm here; with sensor noise it might (Sec. 4).")
         rows.append(Claim(
             f"C{2 + 3 * k}", f"Fault event '{label}' detected within 0.02 s",
             "<= 0.02 s", _fmt(delay, ".3f", " s") if f and f["detected"] else "not detected",

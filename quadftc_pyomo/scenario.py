@@ -537,6 +537,14 @@ def scenario_to_dict(sc: Scenario) -> dict:
     }
 
 
+def _display_path(source: str) -> str:
+    """``source`` relative to the working directory when inside it (stable in results/)."""
+    if not source:
+        return "<unknown>"
+    rel = os.path.relpath(os.path.abspath(source))
+    return source if rel.startswith("..") else rel
+
+
 def dump_scenario(sc: Scenario, path: str | os.PathLike) -> None:
     """Write the resolved scenario as YAML, atomically (temp file + ``os.replace``).
 
@@ -548,7 +556,7 @@ def dump_scenario(sc: Scenario, path: str | os.PathLike) -> None:
     """
     dest = os.fspath(path)
     header = (f"# Resolved scenario (all defaults filled in), written by quadftc_pyomo "
-              f"{__version__}\n# from {sc.source or '<unknown>'}. Schema: docs/scenario.md\n")
+              f"{__version__}\n# from {_display_path(sc.source)}. Schema: docs/scenario.md\n")
     text = header + yaml.safe_dump(scenario_to_dict(sc), sort_keys=False,
                                    default_flow_style=False, allow_unicode=True)
     atomic_write_text(dest, text)

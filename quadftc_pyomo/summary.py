@@ -35,8 +35,18 @@ def _nmpc_block(log: pd.DataFrame) -> dict:
     return out
 
 
-def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float) -> list[dict]:
-    """Pair each true fault event with the first detection after it."""
+DETECTION_WINDOW_S = 0.02  # paper Sec. 4: detection "within two sampling time periods"
+
+
+def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float,
+                  fdi_log: pd.DataFrame | None = None,
+                  omega_max_sq: float | None = None) -> list[dict]:
+    """Pair each true fault event with the first detection after it.
+
+    With the FDI log, each event also gets the largest ||d|| in the
+    0.02 s after it and the beta of (42) at which that would have crossed the
+    threshold: ``beta_for_window = max ||d|| / (sqrt(2) Omega_max^2)``.
+    """
     out = []
     for k, f in enumerate(fault_truth):
         t_next = fault_truth[k + 1]["t"] if k + 1 < len(fault_truth) else np.inf
@@ -52,6 +62,13 @@ def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float)
         row["alpha_error"] = (
             abs(last["alpha_estimated"] - f["alpha_true"]) if last else None
         )
+        if fdi_log is not None and len(fdi_log) and omega_max_sq:
+            win = fdi_log[(fdi_log["t"] > f["t"]) & (fdi_log["t"] <= f["t"] + DETECTION_WINDOW_S
+                                                     + 1e-9)]
+            peak = float(win["norm_d"].max()) if len(win) else None
+            row["max_norm_d_in_window"] = peak
+            row["beta_for_window"] = (peak / (np.sqrt(2.0) * omega_max_sq)
+                                      if peak is not None else None)  # (42) solved for beta
         out.append(row)
     return out
 
@@ -119,7 +136,7 @@ def summarize(sc, outcome, log, fdi_log, modes, fault_truth, solver_info, wall_s
         "solver_path": sc.controller.solver,
         "omega_max_rpm": params.Omega_max,
         "detections": detections,
-        "faults": _match_faults(fault_truth, detections, t_end),
+        "faults": _match_faults(fault_truth, detections, t_end, fdi_log, params.Omega_max_sq),
         "false_alarms": len(false_alarms),
         "unisolated": int(modes.unisolated),
         "fdi": {
@@ -129,6 +146,7 @@ def summarize(sc, outcome, log, fdi_log, modes, fault_truth, solver_info, wall_s
             "max_norm_d_before_fault": float(
                 fdi_log.loc[fdi_log["t"] < first_fault, "norm_d"].max()
             ) if len(fdi_log) and (fdi_log["t"] < first_fault).any() else None,
+            "omega_max_sq_rpm2": params.Omega_max_sq,
         },
         "tracking": tracking,
         "attitude": attitude,

@@ -1,5 +1,5 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
-# from /work/main/scenarios/alpha_change.yaml. Schema: docs/scenario.md
+# from scenarios/alpha_change.yaml. Schema: docs/scenario.md
 name: alpha_change_d14
 description: 'Paper Sec. 4: rotor 4 stuck at its previous speed (alpha_1 = 0.66) from
   2.5 s, then at alpha_2 = 0.68 from 3 s to the end at 4 s.'

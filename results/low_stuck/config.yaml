@@ -1,5 +1,5 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
-# from /work/main/scenarios/low_stuck.yaml. Schema: docs/scenario.md
+# from scenarios/low_stuck.yaml. Schema: docs/scenario.md
 name: low_stuck
 description: Rotor 1 stuck at alpha = 0.6 (below hover) from 2.0 s to the end at 4
   s.

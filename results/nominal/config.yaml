@@ -1,5 +1,5 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
-# from /work/main/scenarios/nominal.yaml. Schema: docs/scenario.md
+# from scenarios/nominal.yaml. Schema: docs/scenario.md
 name: nominal
 description: No fault; the paper's trajectory flown with the healthy NMPC (19) for
   4 s.

@@ -1,5 +1,5 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
-# from /work/main/scenarios/rotor_switch.yaml. Schema: docs/scenario.md
+# from scenarios/rotor_switch.yaml. Schema: docs/scenario.md
 name: rotor_switch_d14
 description: Rotor 2 stuck at 0.70 from 2.0 s, then rotor 4 stuck at 0.66 from 3.0
   s to 4.5 s.

@@ -5,8 +5,10 @@ import io
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
+from quadftc_pyomo.noise_study import clean_limits
 from quadftc_pyomo.reproduce import (
     CLAIM_FIELDS,
     claims_csv,
@@ -35,7 +37,8 @@ def _committed() -> list[dict]:
 
 
 def _non_timing(rows: list[dict]) -> list[dict]:
-    return [r for r in rows if r["kind"] != "timing"]
+    # timing rows depend on the machine; the noise-study row has its own (slow) test
+    return [r for r in rows if r["kind"] not in ("timing", "study")]
 
 
 def _summary(name: str) -> dict:
@@ -48,7 +51,7 @@ def test_claims_table_has_its_columns_and_every_claim():
     ids = {r["id"] for r in rows}
     assert {"C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10"} <= ids
     assert {"T1", "T2", "T3"} <= ids
-    assert {"S1", "I1"} <= ids
+    assert {"S1", "I1", "N1"} <= ids
     assert all(r["holds"] in ("yes", "no", "n/a") for r in rows)
 
 
@@ -59,6 +62,7 @@ def test_committed_claims_follow_from_committed_summaries():
         json.loads(rebuild.read_text()) if rebuild.exists() else None,
         {name: _summary(name) for name in OTHERS},
         {name: _summary(f"{name}_d14") for name in FAULTY},
+        clean_limits(pd.read_csv(RESULTS / "noise_study.csv")),
     )
     assert _rows(claims_csv(rows)) == _committed()
 

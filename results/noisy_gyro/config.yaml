@@ -1,0 +1,62 @@
+# Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
+# from scenarios/noisy_gyro.yaml. Schema: docs/scenario.md
+name: noisy_gyro
+description: alpha_change with 2 mrad/s gyro noise and the FDI at 100 Hz.
+duration: 4.0
+rates:
+  plant_hz: 1000.0
+  attitude_hz: 100.0
+  position_hz: 10.0
+  fdi_hz: 100.0
+trajectory:
+  kind: paper
+controller:
+  solver: persistent
+  healthy:
+    horizon: 5
+    Q_eta:
+      phi: 1.0
+      theta: 1.0
+      psi: 1.0
+    Q_dtau:
+      phi: 0.1
+      theta: 0.1
+      psi: 0.1
+  fault:
+    horizon: 8
+    Q_eta:
+      phi: 1.0
+      theta: 1.0
+    Q_dtau:
+      phi: 0.1
+      theta: 0.1
+  ipopt:
+    max_iter: 100
+    tol: 1.0e-08
+    acceptable_tol: 1.0e-06
+    print_level: 0
+  position:
+    kp:
+      x: 4.0
+      y: 4.0
+      z: 4.0
+    kd:
+      x: 4.0
+      y: 4.0
+      z: 4.0
+    eps_max_deg: 30.0
+    T_max_ratio: 0.9
+    inversion: position
+fdi:
+  enabled: true
+  beta: 0.01
+noise:
+  gyro_std: 0.002
+  seed: 1
+faults:
+- t: 2.5
+  rotor: 4
+  alpha: hold
+- t: 3.0
+  rotor: 4
+  alpha: 0.68

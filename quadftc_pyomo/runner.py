@@ -136,8 +136,7 @@ def run(
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")
 
         def callback(frac: float) -> None:
-            bar.n = int(1000 * frac)
-            bar.refresh() if bar.n % 20 == 0 else None
+            bar.update(int(1000 * frac) - bar.n)  # tqdm throttles the redraws itself
 
     try:
         result = simulate(sc, solver=solver, duration=duration, progress=callback)

@@ -42,7 +42,10 @@ def healthy_speeds_sq(params: QuadParams, T: float, tau: np.ndarray) -> np.ndarr
 def fault_speeds_sq(
     fa: FaultAllocation, T: float, tau2: np.ndarray, Omega_alpha_sq: float
 ) -> np.ndarray:
-    """Squared rotor-speed references under fault of rotor ``fa.i``.
+    """Squared rotor-speed references under fault of rotor ``fa.i`` (Proposition 1).
+
+    With u-hat (14) = (T_r, tau_phi, tau_theta) it returns Omega_r (15): the
+    three healthy entries Omega_r,!i (16) from (23), entry i the stuck speed (24).
 
     Parameters
     ----------
@@ -71,7 +74,7 @@ def fault_speeds_sq(
 def uncontrolled_yaw_torque(
     fa: FaultAllocation, T: float, tau2: np.ndarray, Omega_alpha_sq: float
 ) -> float:
-    """Yaw torque left over under fault of rotor ``fa.i`` (26) [N m]."""
+    """Yaw torque left over under fault of rotor ``fa.i`` (26) [N m], Proposition 1 ii)."""
     u_hat = np.array([T, tau2[0], tau2[1]], dtype=float)
     return float(4.0 * fa.M4_i * Omega_alpha_sq + fa.yaw_gain @ u_hat)  # (26)
 

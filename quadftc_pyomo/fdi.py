@@ -88,7 +88,7 @@ class FDIOutput:
 
 # ------------------------------------------------------------ pure functions
 def isolate(d: np.ndarray, zero_ratio: float = ZERO_RATIO) -> int | None:
-    """Stuck rotor from the signs of the residual, Table 1 (D9).
+    """Stuck rotor from the signs of the residual, Table 1 (D9), Proposition 3.
 
     Table 1 is ``d = W_i Delta Omega_i^2`` with W_i the i-th column of (30):
     exactly one of (d1, d2) is zero and the other has the magnitude of d3.
@@ -137,6 +137,9 @@ def isolate(d: np.ndarray, zero_ratio: float = ZERO_RATIO) -> int | None:
 def estimate_stuck_speed_sq(i: int, d: np.ndarray, ref_sq_i: float, Omega_max_sq: float) -> float:
     """Squared stuck speed of rotor ``i`` by (43), clipped to [0, Omega_max^2].
 
+    Proposition 3: E[d_3] = (-1)^i dOmega_i^2 (44), so adding (-1)^i d_3 to the
+    squared reference sent to rotor i gives its squared stuck speed.
+
     Parameters
     ----------
     i : int
@@ -163,6 +166,10 @@ def estimate_stuck_speed_sq(i: int, d: np.ndarray, ref_sq_i: float, Omega_max_sq
 # ------------------------------------------------------------------ FDI block
 class FDI:
     """Torque observer, residual, detection, isolation and estimation of Fig. 2.
+
+    Detection follows Proposition 2: the residual has zero mean when the
+    speeds track their references (35) and mean W_i dOmega_i^2 (38)-(40),
+    of norm sqrt(2) |dOmega_i^2| (36)-(37), when rotor i does not.
 
     Call :meth:`update` once per FDI period with the body rates measured at the
     end of the period and the squared references applied *during* it (D8).

@@ -28,6 +28,7 @@ def test_healthy_speed_calculator_inverts_M():
 
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 def test_proposition_1_for_every_rotor(i):
+    """Proposition 1 with the notation (12)-(16): (23)-(24) give u-hat (14); yaw is (26)."""
     fa = FaultAllocation.for_rotor(P, i)
     for _ in range(50):
         T, tau2, oa_sq, sq_true, yaw_true = _random_feasible_fault_input(fa, RNG)

@@ -144,6 +144,7 @@ def _one_interval_residual(actual_sq, ref_sq, w0=(0.5, -0.3, 0.2)):
 
 
 def test_residual_zero_when_speeds_track_references():
+    """Proposition 2, point 1: (35), no residual when the speeds track their references."""
     ref = _refs(3)
     fdi, out = _one_interval_residual(ref, ref)
     assert out.norm_d < 0.02 * fdi.gamma  # observer error only (gyroscopic variation)
@@ -153,12 +154,15 @@ def test_residual_zero_when_speeds_track_references():
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 @pytest.mark.parametrize("delta_frac", [0.15, -0.15])
 def test_residual_is_W_i_delta_when_rotor_stuck(i, delta_frac):
+    """Proposition 2, point 2: (38)-(40), ||d|| = sqrt(2) |dOmega_i^2| as in (36)."""
     ref = _refs(1)
     actual = ref.copy()
     actual[i - 1] += delta_frac * OM2
     fdi, out = _one_interval_residual(actual, ref)
     expected = W_FDI[:, i - 1] * delta_frac * OM2  # (39)
     np.testing.assert_allclose(out.d, expected, atol=0.02 * fdi.gamma)
+    assert out.norm_d == pytest.approx(np.sqrt(2.0) * abs(delta_frac) * OM2,
+                                       abs=0.02 * fdi.gamma)  # (36)
     assert out.detected
     assert out.rotor == i
     assert out.Omega_alpha_sq == pytest.approx(actual[i - 1], abs=0.02 * fdi.gamma)
@@ -168,6 +172,7 @@ def test_residual_is_W_i_delta_when_rotor_stuck(i, delta_frac):
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 @pytest.mark.parametrize("delta", [3e7, -3e7])
 def test_table_1_isolation(i, delta):
+    """Table 1 and Proposition 3: the rotor from the signs of d."""
     d = W_FDI[:, i - 1] * delta
     assert isolate(d) == i
     noisy = d + np.array([0.2, -0.2, 0.3]) * abs(delta) * np.array([1, 1, 0.5])
@@ -199,6 +204,7 @@ def test_tie_rule_at_zero_ratio_boundary():
 # ---------------------------------------------------------------- estimate (43)
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 def test_estimate_2a_from_healthy(i):
+    """Proposition 3, (43)-(44), case 2a: from the reference of the healthy mode."""
     ref = _refs(2)
     stuck = (0.66 * P.Omega_max) ** 2
     d = W_FDI @ (np.where(np.arange(4) == i - 1, stuck, ref) - ref)  # (38)
@@ -207,6 +213,7 @@ def test_estimate_2a_from_healthy(i):
 
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 def test_estimate_2b_wrong_estimate(i):
+    """Proposition 3, (43)-(44), case 2b: from a wrong estimate, (37)."""
     wrong, true = (0.66 * P.Omega_max) ** 2, (0.68 * P.Omega_max) ** 2
     d = W_FDI[:, i - 1] * (true - wrong)  # (39), (40) case 2b
     assert estimate_stuck_speed_sq(i, d, wrong, OM2) == pytest.approx(true, rel=1e-12)

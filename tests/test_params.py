@@ -33,6 +33,7 @@ def test_torque_scale_is_fdi_normalisation_over_omega_max_sq():
 
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 def test_notation_12_13(i):
+    """Notation (12)-(13): M-hat_i and M-hat_!i."""
     fa = FaultAllocation.for_rotor(P, i)
     np.testing.assert_array_equal(fa.M_hat_i, P.M[:3, i - 1])
     others = [j for j in range(4) if j != i - 1]

@@ -157,7 +157,7 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
             if s is not None and s["nmpc"][mode]["n"]:
                 b = s["nmpc"][mode]
                 parts.append(f"{name} mean {b['mean_ms']:.2f} ms "
-                             f"({paper_ms / b['mean_ms']:.0f}x faster than the paper)")
+                             f"({paper_ms / b['mean_ms']:.1f}x faster than the paper)")
         rows.append(Claim(
             cid, f"Mean NMPC time per step, {mode} ({label})", f"{paper_ms} ms",
             "; ".join(parts) or "n/a", "n/a", kind="timing", source=src))

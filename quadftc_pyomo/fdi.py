@@ -87,6 +87,16 @@ class FDIOutput:
 
 
 # ------------------------------------------------------------ pure functions
+def threshold(params: QuadParams, beta: float) -> float:
+    """Detection threshold gamma = sqrt(2) beta Omega_max^2 of (42) [rpm^2]."""
+    return math.sqrt(2.0) * float(beta) * params.Omega_max_sq  # (42)
+
+
+def beta_equivalent(params: QuadParams, norm_d: float) -> float:
+    """The beta of (42) whose threshold equals ``norm_d`` [rpm^2] (42 solved for beta)."""
+    return float(norm_d) / (math.sqrt(2.0) * params.Omega_max_sq)
+
+
 def isolate(d: np.ndarray, zero_ratio: float = ZERO_RATIO) -> int | None:
     """Stuck rotor from the signs of the residual, Table 1 (D9), Proposition 3.
 
@@ -206,7 +216,7 @@ class FDI:
         self.params = params
         self.dt_fdi = float(dt_fdi)
         self.beta = float(beta)
-        self.gamma = math.sqrt(2.0) * self.beta * params.Omega_max_sq  # (42)
+        self.gamma = threshold(params, self.beta)  # (42)
         self._J = params.J
         lkt = params.L * params.K_T
         self._norm = np.array([1.0 / lkt, 1.0 / lkt, 1.0 / params.b])  # (33)

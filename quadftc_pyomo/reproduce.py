@@ -102,9 +102,8 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
                     f"the NMPC's reference got there after {delay:.3f} s, and the FDI "
                     f"fired on that sample.")
             bw = f.get("beta_for_window")
-            nominal = main["fdi"].get("max_norm_d_before_fault")
-            if bw is not None and nominal is not None:
-                b_nom = nominal / (2.0 ** 0.5 * main["fdi"]["omega_max_sq_rpm2"])
+            b_nom = main["fdi"].get("beta_before_fault")
+            if bw is not None and b_nom is not None:
                 note += (f" Within 0.02 s the largest ||d|| was {bw / beta:.2f} gamma: the "
                          f"paper's 0.02 s would hold with beta < {bw:.4f} instead of {beta:g}; "
                          f"the largest ||d|| of the nominal phase corresponds to beta = "

@@ -86,15 +86,11 @@ class SimulationResult:
     solver_info: dict = field(default_factory=dict)
 
 
-def _eta_ref_names() -> list[str]:
-    return ["phi_r", "theta_r", "psi_r"]
-
-
 LOG_COLUMNS = (
     ["t"]
     + list(S.NAMES)
     + ["x_r", "y_r", "z_r"]
-    + _eta_ref_names()
+    + ["phi_r", "theta_r", "psi_r"]
     + ["T_r"]
     + [f"Omega{j}" for j in range(1, 5)]
     + [f"Omega{j}_r" for j in range(1, 5)]
@@ -196,7 +192,6 @@ def simulate(
     speeds_ref = np.full(4, params.Omega_hover)  # held between attitude steps
     ref_sq_sum = np.zeros(4)  # squared references applied over the FDI period
     last_fdi = None
-    cmd = None
     pos_cmd = None
     ref = traj(0.0)
     outcome = Outcome.COMPLETED
@@ -255,11 +250,11 @@ def simulate(
                     progress((n + 1) / n_steps)
 
             actual = plant.step(speeds_ref)
+            xn = plant.x  # state after the step: FDI sample and divergence check
             ref_sq_sum += speeds_ref**2
             if (n + 1) % k_fdi == 0:
                 t_fdi = (n + 1) * dt
-                x_new = plant.x
-                out = fdi.update(t_fdi, measured_omega(x_new), ref_sq_sum / k_fdi)
+                out = fdi.update(t_fdi, measured_omega(xn), ref_sq_sum / k_fdi)
                 ref_sq_sum[:] = 0.0
                 if sc.fdi.enabled:
                     modes.observe(out)
@@ -270,7 +265,6 @@ def simulate(
                      out.rotor or 0]
                 )
 
-            xn = plant.x
             if not np.all(np.isfinite(xn)) or max(abs(xn[6]), abs(xn[7])) > MAX_TILT:
                 outcome = Outcome.DIVERGED
                 break

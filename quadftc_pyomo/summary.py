@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .fdi import beta_equivalent, threshold
 from .params import QuadParams
 
 MS_KEYS = ("mean_ms", "median_ms", "p95_ms", "p99_ms", "max_ms")
@@ -40,7 +41,7 @@ DETECTION_WINDOW_S = 0.02  # paper Sec. 4: detection "within two sampling time p
 
 def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float,
                   fdi_log: pd.DataFrame | None = None,
-                  omega_max_sq: float | None = None) -> list[dict]:
+                  params: QuadParams | None = None) -> list[dict]:
     """Pair each true fault event with the first detection after it.
 
     With the FDI log, each event also gets the largest ||d|| in the
@@ -62,13 +63,13 @@ def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float,
         row["alpha_error"] = (
             abs(last["alpha_estimated"] - f["alpha_true"]) if last else None
         )
-        if fdi_log is not None and len(fdi_log) and omega_max_sq:
+        if fdi_log is not None and len(fdi_log) and params is not None:
             win = fdi_log[(fdi_log["t"] > f["t"]) & (fdi_log["t"] <= f["t"] + DETECTION_WINDOW_S
                                                      + 1e-9)]
             peak = float(win["norm_d"].max()) if len(win) else None
             row["max_norm_d_in_window"] = peak
-            row["beta_for_window"] = (peak / (np.sqrt(2.0) * omega_max_sq)
-                                      if peak is not None else None)  # (42) solved for beta
+            row["beta_for_window"] = (beta_equivalent(params, peak)
+                                      if peak is not None else None)
         out.append(row)
     return out
 
@@ -88,6 +89,9 @@ def summarize(sc, outcome, log, fdi_log, modes, fault_truth, solver_info, wall_s
     ]
     t_end = float(log["t"].iloc[-1]) if len(log) else 0.0
     first_fault = fault_truth[0]["t"] if fault_truth else np.inf
+    before = fdi_log["t"] < first_fault if len(fdi_log) else None
+    nominal_peak = (float(fdi_log.loc[before, "norm_d"].max())
+                    if before is not None and before.any() else None)
     false_alarms = [d for d in detections if d["t"] < first_fault]
 
     if len(log):
@@ -136,17 +140,16 @@ def summarize(sc, outcome, log, fdi_log, modes, fault_truth, solver_info, wall_s
         "solver_path": sc.controller.solver,
         "omega_max_rpm": params.Omega_max,
         "detections": detections,
-        "faults": _match_faults(fault_truth, detections, t_end, fdi_log, params.Omega_max_sq),
+        "faults": _match_faults(fault_truth, detections, t_end, fdi_log, params),
         "false_alarms": len(false_alarms),
         "unisolated": int(modes.unisolated),
         "fdi": {
             "beta": sc.fdi.beta,
-            "gamma_rpm2": float(np.sqrt(2.0) * sc.fdi.beta * params.Omega_max_sq),  # (42)
+            "gamma_rpm2": threshold(params, sc.fdi.beta),  # (42)
             "enabled": sc.fdi.enabled,
-            "max_norm_d_before_fault": float(
-                fdi_log.loc[fdi_log["t"] < first_fault, "norm_d"].max()
-            ) if len(fdi_log) and (fdi_log["t"] < first_fault).any() else None,
-            "omega_max_sq_rpm2": params.Omega_max_sq,
+            "max_norm_d_before_fault": nominal_peak,
+            "beta_before_fault": (beta_equivalent(params, nominal_peak)
+                                  if nominal_peak is not None else None),
         },
         "tracking": tracking,
         "attitude": attitude,

@@ -7,3 +7,23 @@ a feedback-linearisation position controller (17), attitude NMPCs in Pyomo
 """
 
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    "FaultTolerantController": "ftc",
+    "Measurement": "sensors",
+    "QuadParams": "params",
+    "load_scenario": "scenario",
+    "simulate": "simulation",
+    "run": "runner",
+}
+"""Public names, imported on first use (``import quadftc_pyomo`` stays light)."""
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

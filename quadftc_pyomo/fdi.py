@@ -1,32 +1,33 @@
-"""Fault diagnosis module of Fig. 2 (paper Sec. 3.2, (29)-(44)) and its mode logic.
+"""Fault diagnosis module of Fig. 2 (paper Sec. 3.2, (29)-(44)).
 
 Plain numpy. Squared rotor speeds are in rpm^2, torques in N m, body rates in
 rad/s, times in s. Rotor indices are 1-based as in the paper.
 
-Blocks, in the order of Fig. 2:
+Blocks of Fig. 2, each a function, in the order a sample passes them:
 
-* :data:`W_FDI` -- the normalisation matrix (30). It is *not* W(eta) of (4).
-* :class:`FDI` -- torque observer (32), normalisation (33), desired normalised
-  torque (31), residual (34), detection (41)-(42), isolation (Table 1,
-  :func:`isolate`) and stuck-speed estimate (43) (:func:`estimate_stuck_speed_sq`).
-* :class:`ModeManager` -- turns FDI samples (every Delta_FDI) into mode changes
-  applied at control steps (Proposition 2, cases 2a and 2b, and a switch of the
-  faulty rotor).
+* :func:`observe_torque` -- torque observer (32);
+* :func:`normalise` -- normalisation (33) of the observed torque;
+* :func:`desired_normalised_torque` -- desired normalised torque (31), with
+  :data:`W_FDI` the matrix (30) (it is *not* W(eta) of (4));
+* :func:`residual` -- residual (34);
+* :func:`detect` -- detection test (41) with the threshold (42) of :func:`threshold`;
+* :func:`isolate` -- isolation by Table 1;
+* :func:`estimate_stuck_speed_sq` -- stuck-speed estimate (43).
 
-Decisions: docs/fdi.md (D8 time alignment, D9 isolation rule, D10 mode logic).
+:class:`FDI` chains them once per FDI period. The mode switch that acts on its
+word is :mod:`quadftc_pyomo.modes`.
+
+Decisions: docs/fdi.md (D8 time alignment, D9 isolation rule).
 """
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .params import ROTORS, QuadParams
-
-log = logging.getLogger(__name__)
 
 W_FDI = np.array(
     [
@@ -95,6 +96,55 @@ def threshold(params: QuadParams, beta: float) -> float:
 def beta_equivalent(params: QuadParams, norm_d: float) -> float:
     """The beta of (42) whose threshold equals ``norm_d`` [rpm^2] (42 solved for beta)."""
     return float(norm_d) / (math.sqrt(2.0) * params.Omega_max_sq)
+
+
+def observe_torque(
+    J: np.ndarray, omega: np.ndarray, omega_prev: np.ndarray, dt_fdi: float
+) -> np.ndarray:
+    """Torque observer (32): tau_p = J (omega(k) - omega(k-1)) / Delta_FDI + omega x J omega.
+
+    Parameters
+    ----------
+    J : ndarray, shape (3, 3)
+        Inertia matrix [kg m^2].
+    omega, omega_prev : ndarray, shape (3,)
+        Body rates at the end and at the start of the FDI period [rad/s].
+    dt_fdi : float
+        Delta_FDI [s].
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Observed torques (tau_phi_p, tau_theta_p, tau_psi_p) [N m].
+    """
+    return J @ (omega - omega_prev) / dt_fdi + np.cross(omega, J @ omega)  # (32)
+
+
+def normalisation(params: QuadParams) -> np.ndarray:
+    """Diagonal of the normalisation (33): (1/(L K_T), 1/(L K_T), 1/b) [rpm^2 / (N m)]."""
+    lkt = params.L * params.K_T
+    return np.array([1.0 / lkt, 1.0 / lkt, 1.0 / params.b])  # (33)
+
+
+def normalise(tau_p: np.ndarray, norm: np.ndarray) -> np.ndarray:
+    """Normalised observed torque (33) [rpm^2]; ``norm`` from :func:`normalisation`."""
+    return norm * tau_p  # (33)
+
+
+def desired_normalised_torque(speeds_ref_sq: np.ndarray) -> np.ndarray:
+    """Desired normalised torque (31): W_FDI @ Omega_r^2 [rpm^2], W_FDI of (30)."""
+    return W_FDI @ speeds_ref_sq  # (31)
+
+
+def residual(tau_p_norm: np.ndarray, tau_d_norm: np.ndarray) -> np.ndarray:
+    """Residual (34): normalised observed minus normalised desired torque [rpm^2]."""
+    return tau_p_norm - tau_d_norm  # (34)
+
+
+def detect(d: np.ndarray, gamma: float) -> tuple[float, bool]:
+    """Detection test (41): ``(||d||, ||d|| > gamma)``, gamma from :func:`threshold` (42)."""
+    norm_d = float(np.linalg.norm(d))
+    return norm_d, norm_d > gamma  # (41)
 
 
 def isolate(d: np.ndarray, zero_ratio: float = ZERO_RATIO) -> int | None:
@@ -218,8 +268,7 @@ class FDI:
         self.beta = float(beta)
         self.gamma = threshold(params, self.beta)  # (42)
         self._J = params.J
-        lkt = params.L * params.K_T
-        self._norm = np.array([1.0 / lkt, 1.0 / lkt, 1.0 / params.b])  # (33)
+        self._norm = normalisation(params)  # (33)
         self._omega_prev = None if omega0 is None else _vec(omega0, 3, "omega0")
         self._t_prev: float | None = None
 
@@ -250,18 +299,16 @@ class FDI:
                 raise ValueError(
                     f"FDI samples must be dt_fdi = {self.dt_fdi} s apart; got {step} s at t = {t}"
                 )
-        tau_d_norm = W_FDI @ ref_sq  # (31)
+        tau_d_norm = desired_normalised_torque(ref_sq)  # (31)
         if self._omega_prev is None:
             nan3 = np.full(3, np.nan)
             out = FDIOutput(t, nan3, nan3.copy(), tau_d_norm, nan3.copy(), math.nan,
                             False, None, None)
         else:
-            Jw = self._J @ w
-            tau_p = self._J @ (w - self._omega_prev) / self.dt_fdi + np.cross(w, Jw)  # (32)
-            tau_p_norm = self._norm * tau_p  # (33)
-            d = tau_p_norm - tau_d_norm  # (34)
-            norm_d = float(np.linalg.norm(d))
-            detected = norm_d > self.gamma  # (41)
+            tau_p = observe_torque(self._J, w, self._omega_prev, self.dt_fdi)  # (32)
+            tau_p_norm = normalise(tau_p, self._norm)  # (33)
+            d = residual(tau_p_norm, tau_d_norm)  # (34)
+            norm_d, detected = detect(d, self.gamma)  # (41)
             rotor = isolate(d) if detected else None  # Table 1
             est = (
                 None
@@ -279,178 +326,3 @@ def _vec(x: np.ndarray, n: int, name: str) -> np.ndarray:
     if v.shape != (n,) or not np.all(np.isfinite(v)):
         raise ValueError(f"{name} must be {n} finite numbers, got {x!r}")
     return v
-
-
-# ------------------------------------------------------------------ mode logic
-@dataclass(frozen=True)
-class Mode:
-    """Controller mode: healthy (``rotor is None``) or fault of ``rotor`` stuck.
-
-    Attributes
-    ----------
-    rotor : int or None
-        Stuck rotor 1..4, None when healthy.
-    Omega_alpha_sq : float or None
-        Estimated squared stuck speed used by the fault NMPC (28) and (24) [rpm^2].
-    """
-
-    rotor: int | None = None
-    Omega_alpha_sq: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.rotor is None:
-            if self.Omega_alpha_sq is not None:
-                raise ValueError("a healthy Mode has no Omega_alpha_sq")
-        elif self.rotor not in ROTORS or self.Omega_alpha_sq is None:
-            raise ValueError(
-                f"fault Mode needs rotor in 1..4 and Omega_alpha_sq, got {self!r}"
-            )
-
-    @property
-    def is_fault(self) -> bool:
-        """True in a fault mode."""
-        return self.rotor is not None
-
-
-@dataclass(frozen=True)
-class DetectionEvent:
-    """One reconfiguration of the controller (D10).
-
-    Attributes
-    ----------
-    t_detect : float
-        First FDI sample over the threshold for this event [s].
-    t_applied : float
-        Control step at which the controller reconfigured [s].
-    rotor : int
-        Isolated rotor, 1..4.
-    Omega_alpha_sq : float
-        Estimate (43) applied [rpm^2].
-    alpha_estimated : float
-        sqrt(Omega_alpha_sq) / Omega_max [-], comparable with alpha of (9).
-    case : str
-        "2a" (from healthy), "2b" (re-estimate, same rotor), "switch" (other rotor).
-    """
-
-    t_detect: float
-    t_applied: float
-    rotor: int
-    Omega_alpha_sq: float
-    alpha_estimated: float
-    case: str
-
-
-class ModeManager:
-    """Mode logic between the FDI (every Delta_FDI) and the controller (every Delta t).
-
-    Rules (docs/fdi.md, D10):
-
-    * :meth:`observe` every FDI sample, then :meth:`commit` at each control
-      step before the NMPC solve. Samples with ``t <= t_applied`` of the last
-      reconfiguration describe references sent before it and are ignored.
-    * ``t_detect`` of an event is the first sample of the run of detected samples
-      that led to it (a run may span control steps at which nothing was applied).
-    * A detected sample with a consistent isolation sets the *pending decision*
-      (rotor, estimate); later consistent samples before the commit overwrite it
-      (freshest estimate). A detection is latched until the commit: samples
-      below the threshold do not cancel it.
-    * :meth:`commit` applies the pending decision: case "2a" from healthy,
-      "2b" for the same rotor, "switch" for another rotor. All samples between
-      two commits make at most one event, so one fault is not counted once per
-      1 ms sample; a detection after a reconfiguration is a new event because
-      its residual reflects the new references.
-    * A detected sample without consistent isolation changes nothing; it is
-      counted in :attr:`unisolated` (number of *samples*) and logged once per
-      control step.
-
-    Parameters
-    ----------
-    params : QuadParams
-
-    Attributes
-    ----------
-    mode : Mode
-        Current mode, healthy at start.
-    events : list of DetectionEvent
-        Reconfigurations applied, in order.
-    unisolated : int
-        Number of FDI samples with ||d|| > gamma but no consistent isolation.
-    """
-
-    def __init__(self, params: QuadParams) -> None:
-        self.params = params
-        self.mode = Mode()
-        self.events: list[DetectionEvent] = []
-        self.unisolated = 0
-        self._t_applied = -math.inf
-        self._t_first: float | None = None  # first sample of the current detection run
-        self._pending: tuple[int, float] | None = None
-        self._unisolated_step = 0
-
-    def observe(self, out: FDIOutput) -> None:
-        """Take one FDI sample into account (no mode change here).
-
-        Parameters
-        ----------
-        out : FDIOutput
-        """
-        if out.t <= self._t_applied:
-            return  # stale: residual of references sent before the last reconfiguration
-        if not out.detected:
-            if self._pending is None:
-                self._t_first = None  # the run ended without a decision
-            return
-        if self._t_first is None:
-            self._t_first = out.t
-        if out.rotor is None:
-            self.unisolated += 1
-            self._unisolated_step += 1
-            return
-        assert out.Omega_alpha_sq is not None
-        self._pending = (out.rotor, out.Omega_alpha_sq)
-
-    def commit(self, t: float) -> DetectionEvent | None:
-        """Apply the pending decision at control step ``t`` [s].
-
-        Parameters
-        ----------
-        t : float
-            Time of the control step, before the NMPC solve [s].
-
-        Returns
-        -------
-        DetectionEvent or None
-            The reconfiguration applied, or None if the mode is unchanged.
-        """
-        t = float(t)
-        if self._pending is None and self._unisolated_step:
-            log.info(
-                "t = %.4f s: %d FDI samples over the threshold without consistent isolation; "
-                "mode kept (%s)", t, self._unisolated_step, self.mode,
-            )
-        event = None
-        if self._pending is not None:
-            rotor, est = self._pending
-            if not self.mode.is_fault:
-                case = "2a"
-            elif rotor == self.mode.rotor:
-                case = "2b"
-            else:
-                case = "switch"
-            assert self._t_first is not None
-            event = DetectionEvent(
-                t_detect=self._t_first,
-                t_applied=t,
-                rotor=rotor,
-                Omega_alpha_sq=est,
-                alpha_estimated=math.sqrt(est) / self.params.Omega_max,
-                case=case,
-            )
-            self.mode = Mode(rotor, est)
-            self.events.append(event)
-            self._t_applied = t
-            log.info("t = %.4f s: FDI event %s", t, event)
-            self._t_first = None
-        self._pending = None
-        self._unisolated_step = 0
-        return event

@@ -9,11 +9,16 @@ from quadftc_pyomo.fdi import (
     FDI,
     W_FDI,
     FDIOutput,
-    Mode,
-    ModeManager,
+    desired_normalised_torque,
+    detect,
     estimate_stuck_speed_sq,
     isolate,
+    normalisation,
+    normalise,
+    observe_torque,
+    residual,
 )
+from quadftc_pyomo.modes import Mode, ModeManager
 from quadftc_pyomo.params import QuadParams
 
 P = QuadParams()
@@ -321,3 +326,34 @@ def test_t_detect_is_start_of_the_run_that_led_to_the_event():
     mm.observe(_out(3 * DT, W_FDI[:, 0] * 2e7, 1, 1e8))
     ev = mm.commit(10 * DT)
     assert ev.t_detect == pytest.approx(3 * DT) and ev.rotor == 1 and mm.unisolated == 1
+
+
+def test_named_blocks_compose_to_the_fdi_update():
+    # the FDI's sample equals the chain (32) -> (33) -> (31), (34) -> (41) of the named blocks
+    rng = np.random.default_rng(3)
+    w0, w1 = rng.normal(0.0, 0.5, 3), rng.normal(0.0, 0.5, 3)
+    ref_sq = rng.uniform(0.3, 0.8, 4) * P.Omega_max_sq
+    fdi = FDI(P, dt_fdi=0.01, beta=1e-2, omega0=w0)
+    out = fdi.update(0.01, w1, ref_sq)
+    tau_p = observe_torque(P.J, w1, w0, 0.01)
+    d = residual(normalise(tau_p, normalisation(P)), desired_normalised_torque(ref_sq))
+    norm_d, detected = detect(d, fdi.gamma)
+    np.testing.assert_array_equal(out.tau_p, tau_p)
+    np.testing.assert_array_equal(out.d, d)
+    assert (out.norm_d, out.detected) == (norm_d, detected)
+
+
+def test_observer_divides_by_the_fdi_period_it_is_given():
+    # (32) at Delta_FDI = 10 ms: a constant angular acceleration a gives J a (no gyroscopic
+    # term with rates on one axis); a 1 ms divisor would make it ten times larger
+    a = np.array([2.0, 0.0, 0.0])
+    w0 = np.zeros(3)
+    tau = observe_torque(P.J, w0 + 0.01 * a, w0, 0.01)
+    np.testing.assert_allclose(tau, P.J @ a, rtol=1e-12)
+
+
+def test_detect_is_strict_at_the_threshold():
+    # (41): ||d|| > gamma, so ||d|| == gamma is not a detection
+    d = np.array([3.0, 4.0, 0.0])
+    assert detect(d, 5.0) == (5.0, False)
+    assert detect(d, 4.999)[1]

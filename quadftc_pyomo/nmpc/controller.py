@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import allocation as al
 from ..config import ControllerSettings
+from ..modes import Mode
 from ..params import FaultAllocation, QuadParams
 from .model import PITCH_BOUND, build_fault_model, build_healthy_model
 from .solvers import FEAS_TOL, SolveResult, SolveTiming, make_solver
@@ -126,6 +127,30 @@ class AttitudeController:
         return self._tau_prev.copy()
 
     # ------------------------------------------------------------------ steps
+    def step(
+        self, mode: Mode, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float
+    ) -> AttitudeCommand:
+        """One step of the NMPC that ``mode`` calls for.
+
+        Healthy: (19)-(21) on roll, pitch and yaw. Fault of ``mode.rotor``: (28)
+        and (23)-(24) on roll and pitch; the yaw reference is ignored (yaw is
+        given up) and the yaw torque is the prediction (26).
+
+        Parameters
+        ----------
+        mode : Mode
+            Healthy, or the stuck rotor and its estimated squared speed.
+        eta, omega : ndarray, shape (3,)
+            Measured angles [rad] and body rates [rad/s].
+        eta_ref : ndarray, shape (3,)
+            Angle references (phi_r, theta_r, psi_r) [rad].
+        T_r : float
+            Thrust reference [N].
+        """
+        if mode.is_fault:
+            return self.fault_step(mode.rotor, mode.Omega_alpha_sq, eta, omega, eta_ref[:2], T_r)
+        return self.healthy_step(eta, omega, eta_ref, T_r)
+
     def healthy_step(
         self, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float
     ) -> AttitudeCommand:

@@ -1,0 +1,269 @@
+"""The fault-tolerant controller of Fig. 1 as one object that any simulator can drive.
+
+:class:`FaultTolerantController` holds every block between the measurement and
+the rotor-speed references: the FL position controller (17) at the position
+rate, the attitude NMPC (19) or (28) with the speed calculator at the attitude
+rate, the FDI of Fig. 2 at the FDI rate and the mode switch
+(:mod:`quadftc_pyomo.modes`). Call :meth:`~FaultTolerantController.step` once
+per plant period with a :class:`~quadftc_pyomo.sensors.Measurement`; it returns
+the rotor-speed references to hold until the next call. The multi-rate
+schedule runs on an integer counter of calls (:class:`Schedule`), so it stays
+exact over any run length.
+
+The controller measures what the paper's does (position, velocity, angles,
+body rates), not rotor speeds. Example with a user's own plant:
+``docs/external_simulator.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import ControllerSettings, FDISettings, Rates, Scenario
+from .fdi import FDI, FDIOutput
+from .modes import DetectionEvent, Mode, ModeManager
+from .nmpc import AttitudeCommand, AttitudeController
+from .params import QuadParams
+from .position import PositionCommand, PositionController
+from .sensors import Measurement
+from .trajectory import RefPoint, make_trajectory
+
+TIME_TOL = 1e-3
+"""Tolerated mismatch between a measurement's time and the schedule, in plant periods."""
+
+
+def steps_per(plant_hz: float, rate_hz: float) -> int:
+    """Plant steps per period of a block running at ``rate_hz`` (an integer, or ValueError)."""
+    ratio = plant_hz / rate_hz
+    k = int(round(ratio))
+    if k < 1 or abs(ratio - k) > 1e-9:
+        raise ValueError(f"plant rate {plant_hz} Hz is not a multiple of {rate_hz} Hz")
+    return k
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The multi-rate schedule of Fig. 1 on plant-step counters (D12).
+
+    At call ``n`` (time ``n dt``) the FDI first closes its period if one ends
+    there, then the position controller samples the reference if one of its
+    periods starts there, then the attitude NMPC solves if one of its periods
+    starts there. Each output is held until the block runs again.
+    """
+
+    dt: float  # [s] plant period
+    k_position: int  # plant steps per position period
+    k_attitude: int  # plant steps per attitude period
+    k_fdi: int  # plant steps per FDI period
+
+    @classmethod
+    def from_rates(cls, rates: Rates) -> Schedule:
+        """The schedule of ``rates``; ValueError if a rate does not divide the plant rate."""
+        hz = rates.plant_hz
+        return cls(rates.dt_plant, steps_per(hz, rates.position_hz),
+                   steps_per(hz, rates.attitude_hz), steps_per(hz, rates.fdi_hz))  # fmt: skip
+
+    def position_due(self, n: int) -> bool:
+        return n % self.k_position == 0
+
+    def attitude_due(self, n: int) -> bool:
+        return n % self.k_attitude == 0
+
+    def fdi_due(self, n: int) -> bool:
+        """An FDI period ends at step ``n`` (none ends at 0)."""
+        return n > 0 and n % self.k_fdi == 0
+
+
+@dataclass(frozen=True)
+class AttitudeRecord:
+    """What one attitude step used and produced (for logs and tests).
+
+    Attributes
+    ----------
+    t : float
+        Time of the step [s].
+    ref : RefPoint
+        Reference sample held by the position controller.
+    position : PositionCommand
+        T_r, phi_r, theta_r in force (17).
+    command : AttitudeCommand
+        Torques, rotor-speed references, solver status and timing.
+    mode : Mode
+        Mode the NMPC ran in.
+    fdi : FDIOutput or None
+        Latest FDI sample at the time of the step.
+    """
+
+    t: float
+    ref: RefPoint
+    position: PositionCommand
+    command: AttitudeCommand
+    mode: Mode
+    fdi: FDIOutput | None
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """Result of one :meth:`FaultTolerantController.step`.
+
+    Attributes
+    ----------
+    speeds_ref : ndarray, shape (4,)
+        Rotor-speed references to hold until the next call [rpm], in [0, Omega_max].
+    attitude : AttitudeRecord or None
+        Set when an attitude step ran in this call.
+    fdi : FDIOutput or None
+        Set when an FDI period closed in this call.
+    """
+
+    speeds_ref: np.ndarray
+    attitude: AttitudeRecord | None
+    fdi: FDIOutput | None
+
+
+class FaultTolerantController:
+    """Position controller, attitude NMPCs, FDI and mode switch of Figs. 1-2.
+
+    Parameters
+    ----------
+    params : QuadParams
+        The vehicle the controller is designed for.
+    controller : ControllerSettings
+        NMPC horizons and weights, solve path, IPOPT options, position gains.
+    fdi : FDISettings
+        ``enabled`` (False: the FDI only observes, the mode stays healthy) and ``beta``.
+    rates : Rates
+        Plant (call) rate and the rates of the position, attitude and FDI blocks.
+    trajectory : callable
+        ``trajectory(t) -> RefPoint``, the reference [m, m/s, m/s^2, rad].
+    omega0 : array_like, shape (3,), optional
+        Body rates at the start of the first FDI period [rad/s]; default the
+        first measurement's.
+    """
+
+    def __init__(
+        self,
+        params: QuadParams,
+        controller: ControllerSettings,
+        fdi: FDISettings,
+        rates: Rates,
+        trajectory: Callable[[float], RefPoint],
+        omega0: np.ndarray | None = None,
+    ) -> None:
+        self.params = params
+        self.schedule = Schedule.from_rates(rates)
+        self.trajectory = trajectory
+        self.fdi_enabled = bool(fdi.enabled)
+        self._reinvert = controller.position.inversion == "attitude"  # D14
+        self.position = PositionController(params, controller.position)
+        self.attitude = AttitudeController(params, controller)
+        if self.fdi_enabled:  # build the fault models now, not inside the first fault step
+            self.attitude.prepare((1, 2, 3, 4))
+        self._fdi_args = (params, rates.dt_fdi, fdi.beta)
+        self.fdi = FDI(*self._fdi_args, omega0=omega0)
+        self._omega0_given = omega0 is not None
+        self.modes = ModeManager(params)
+        self._n = 0
+        self._speeds_ref = np.full(4, params.Omega_hover)  # held between attitude steps
+        self._ref_sq_sum = np.zeros(4)  # squared references sent over the FDI period
+        self._ref: RefPoint | None = None
+        self._pos_cmd: PositionCommand | None = None
+        self._last_fdi: FDIOutput | None = None
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, params: QuadParams | None = None,
+                      omega0: np.ndarray | None = None) -> FaultTolerantController:  # fmt: skip
+        """The controller a scenario describes, with the scenario's reference trajectory."""
+        traj = make_trajectory(scenario.trajectory, scenario.duration)
+        return cls(params or QuadParams(), scenario.controller, scenario.fdi, scenario.rates,
+                   traj, omega0)  # fmt: skip
+
+    # ------------------------------------------------------------------ state
+    @property
+    def mode(self) -> Mode:
+        """Current mode (healthy, or the isolated rotor and its estimated speed)."""
+        return self.modes.mode
+
+    @property
+    def events(self) -> list[DetectionEvent]:
+        """Reconfigurations applied so far."""
+        return self.modes.events
+
+    @property
+    def steps(self) -> int:
+        """Calls of :meth:`step` so far (plant periods)."""
+        return self._n
+
+    def reads_due(self) -> dict[str, bool]:
+        """Gyro readings the next :meth:`step` uses: ``{"fdi": ..., "attitude": ...}``."""
+        n = self._n
+        return {"fdi": self.schedule.fdi_due(n), "attitude": self.schedule.attitude_due(n)}
+
+    # ------------------------------------------------------------------ steps
+    def step(self, meas: Measurement) -> ControlOutput:
+        """Advance one plant period: FDI, position and attitude blocks as the schedule says.
+
+        Parameters
+        ----------
+        meas : Measurement
+            Taken at ``t = steps * dt`` [s].
+
+        Returns
+        -------
+        ControlOutput
+            ``speeds_ref``: hold them over ``[t, t + dt)``.
+        """
+        n = self._check_time(meas.t)
+        if n == 0 and not self._omega0_given:
+            self.fdi = FDI(*self._fdi_args, omega0=meas.fdi_rates)
+        fdi_out = self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
+        if self.schedule.position_due(n):  # FL position controller (17)
+            self._ref = self.trajectory(meas.t)
+            self._pos_cmd = self.position(meas.state(), self._ref)
+        att = self._attitude_step(meas) if self.schedule.attitude_due(n) else None
+        self._ref_sq_sum += self._speeds_ref**2  # applied over [t, t + dt)
+        self._n += 1
+        return ControlOutput(self._speeds_ref, att, fdi_out)
+
+    def finish(self, meas: Measurement) -> FDIOutput | None:
+        """Close the FDI period that ends at the last measurement of a run, if one does.
+
+        Commands nothing: call it once after the last :meth:`step`, with the
+        measurement at ``t = steps * dt``.
+        """
+        n = self._check_time(meas.t)
+        return self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
+
+    # ------------------------------------------------------------------ blocks
+    def _check_time(self, t: float) -> int:
+        n, dt = self._n, self.schedule.dt
+        if abs(float(t) - n * dt) > TIME_TOL * dt:
+            raise ValueError(f"measurement at t = {t} s, but the controller is at step {n} "
+                             f"(t = {n * dt} s): call step() once every dt = {dt} s")
+        return n
+
+    def _fdi_sample(self, meas: Measurement) -> FDIOutput:
+        """FDI of Fig. 2 over the period ending now (D8), then the mode switch observes it."""
+        out = self.fdi.update(meas.t, meas.fdi_rates, self._ref_sq_sum / self.schedule.k_fdi)
+        self._ref_sq_sum[:] = 0.0
+        if self.fdi_enabled:
+            self.modes.observe(out)
+        self._last_fdi = out
+        return out
+
+    def _attitude_step(self, meas: Measurement) -> AttitudeRecord:
+        """Mode switch, then the NMPC of that mode and the speed calculator."""
+        pos_cmd = self._pos_cmd
+        if self._reinvert and not self.schedule.position_due(self._n):
+            # D14: v held from the position step, inversion at the current yaw
+            pos_cmd = self._pos_cmd = self.position.invert(pos_cmd.v, float(meas.eta[2]))
+        if self.fdi_enabled:
+            self.modes.commit(meas.t)
+        mode = self.modes.mode
+        eta_ref = np.array([pos_cmd.phi, pos_cmd.theta, self._ref.psi])
+        cmd = self.attitude.step(mode, meas.eta, meas.omega, eta_ref, pos_cmd.T)
+        self._speeds_ref = cmd.speeds_ref
+        return AttitudeRecord(meas.t, self._ref, pos_cmd, cmd, mode, self._last_fdi)

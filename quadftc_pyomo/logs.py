@@ -1,0 +1,97 @@
+"""Columns and rows of a run's ``log.csv`` and ``fdi.csv``, built by column name."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import state as S
+from .fdi import FDIOutput
+from .ftc import AttitudeRecord
+from .params import QuadParams
+from .plant import Plant, rotor_speeds
+from .trajectory import RefPoint
+
+ROTOR = (1, 2, 3, 4)
+
+LOG_COLUMNS = (
+    ["t"]
+    + list(S.NAMES)
+    + ["x_r", "y_r", "z_r"]
+    + ["phi_r", "theta_r", "psi_r"]
+    + ["T_r"]
+    + [f"Omega{j}" for j in ROTOR]
+    + [f"Omega{j}_r" for j in ROTOR]
+    + ["T", "tau_phi", "tau_theta", "tau_psi"]
+    + ["tau_phi_r", "tau_theta_r", "tau_psi_r"]
+    + ["d1", "d2", "d3", "norm_d", "fdi_detected", "fdi_rotor"]
+    + ["mode_rotor", "mode_alpha", "stuck_rotor_true", "stuck_alpha_true"]
+    + ["nmpc_ok", "nmpc_fallback", "nmpc_iterations"]
+    + ["nmpc_update_ms", "nmpc_solve_ms", "nmpc_load_ms", "nmpc_ms"]
+)
+"""Columns of ``log.csv``, one row per attitude step: SI units, angles in rad, rotor speeds in rpm.
+
+``x_r, y_r, z_r`` are the reference trajectory at ``t``; ``phi_r, theta_r, T_r`` are the
+FL references in force (held at the position rate, D12).
+"""
+
+FDI_COLUMNS = (
+    ["t"]
+    + ["tau_p_phi", "tau_p_theta", "tau_p_psi"]
+    + ["tau_phi", "tau_theta", "tau_psi"]
+    + ["d1", "d2", "d3", "norm_d", "detected", "rotor"]
+)
+"""Columns of ``fdi.csv``: observer (32) and actual torques [N m], residual (34) [rpm^2]."""
+
+
+def _named(prefix_names, values) -> dict:
+    return dict(zip(prefix_names, (float(v) for v in values), strict=True))
+
+
+def control_row(rec: AttitudeRecord, x: np.ndarray, ref_now: RefPoint, plant: Plant,
+                params: QuadParams) -> dict:  # fmt: skip
+    """One row of ``log.csv`` (keys :data:`LOG_COLUMNS`) for the attitude step ``rec``.
+
+    ``x`` is the true state at the step, ``ref_now`` the reference at its time.
+    """
+    cmd, mode, fdi = rec.command, rec.mode, rec.fdi
+    # actual speeds over the coming attitude period: (7)-(10) applied to the new references
+    speeds = rotor_speeds(cmd.speeds_ref, params.Omega_max, plant.stuck_rotor, plant.stuck_speed)
+    u = params.M @ speeds**2  # actual thrust and torques (11)
+    d = np.zeros(3) if fdi is None else fdi.d
+    row = {"t": rec.t, **_named(S.NAMES, x), **_named(("x_r", "y_r", "z_r"), ref_now.pos)}
+    row.update(phi_r=rec.position.phi, theta_r=rec.position.theta, psi_r=ref_now.psi,
+               T_r=rec.position.T)  # fmt: skip
+    row.update(_named([f"Omega{j}" for j in ROTOR], speeds))
+    row.update(_named([f"Omega{j}_r" for j in ROTOR], cmd.speeds_ref))
+    row.update(_named(("T", "tau_phi", "tau_theta", "tau_psi"), u))
+    row.update(_named(("tau_phi_r", "tau_theta_r", "tau_psi_r"), cmd.tau))
+    row.update(_named(("d1", "d2", "d3"), d))
+    row["norm_d"] = 0.0 if fdi is None else fdi.norm_d
+    row["fdi_detected"] = False if fdi is None else bool(fdi.detected)
+    row["fdi_rotor"] = 0 if fdi is None else int(fdi.rotor or 0)
+    row["mode_rotor"] = int(mode.rotor or 0)
+    row["mode_alpha"] = (np.sqrt(mode.Omega_alpha_sq) / params.Omega_max
+                         if mode.is_fault else np.nan)  # fmt: skip
+    row["stuck_rotor_true"] = int(plant.stuck_rotor or 0)
+    row["stuck_alpha_true"] = (plant.stuck_speed / params.Omega_max
+                               if plant.stuck_rotor else np.nan)  # fmt: skip
+    tm = cmd.timing
+    row.update(nmpc_ok=bool(cmd.ok), nmpc_fallback=bool(cmd.fallback),
+               nmpc_iterations=int(cmd.iterations), nmpc_update_ms=1e3 * tm.update_s,
+               nmpc_solve_ms=1e3 * tm.solve_s, nmpc_load_ms=1e3 * tm.load_s,
+               nmpc_ms=1e3 * tm.total_s)  # fmt: skip
+    return row
+
+
+def fdi_row(out: FDIOutput, actual_speeds: np.ndarray, params: QuadParams) -> dict:
+    """One row of ``fdi.csv`` (keys :data:`FDI_COLUMNS`).
+
+    ``actual_speeds`` are the rotor speeds applied over the last plant step of
+    the FDI period [rpm]; their torques (11) are the truth the observer (32) estimates.
+    """
+    tau_true = (params.M @ actual_speeds**2)[1:]
+    row = {"t": out.t, **_named(("tau_p_phi", "tau_p_theta", "tau_p_psi"), out.tau_p)}
+    row.update(_named(("tau_phi", "tau_theta", "tau_psi"), tau_true))
+    row.update(_named(("d1", "d2", "d3"), out.d))
+    row.update(norm_d=out.norm_d, detected=out.detected, rotor=out.rotor or 0)
+    return row

@@ -9,8 +9,9 @@ from quadftc_pyomo import allocation as al
 from quadftc_pyomo.config import ControllerSettings, IpoptSettings
 from quadftc_pyomo.nmpc import AttitudeCommand, AttitudeController, SolveTiming
 from quadftc_pyomo.nmpc.model import PITCH_BOUND
-from quadftc_pyomo.nmpc.timing_bench import simulate_attitude
 from quadftc_pyomo.params import FaultAllocation, QuadParams
+
+from .support.attitude_loop import simulate_attitude
 
 P = QuadParams()
 HOVER = P.m * P.g
@@ -105,7 +106,8 @@ def test_healthy_roll_step_converges(ctrl):
     """0.1 rad roll step, 0.5 s of (3) at 1 kHz under the NMPC at 100 Hz."""
     ctrl.reset()
     refs = np.tile([0.1, 0.0, 0.0], (50, 1))
-    eta, cmds = simulate_attitude(ctrl, refs, HOVER)
+    run = simulate_attitude(ctrl, refs, HOVER)
+    eta, cmds = run.eta, run.commands
     assert all(c.ok for c in cmds)
     assert eta[10, 0] > 0.08  # 80 % of the step within 0.1 s
     assert np.max(np.abs(eta[-10:, 0] - 0.1)) < 1e-3  # settled over the last 0.1 s
@@ -119,7 +121,8 @@ def test_fault_roll_pitch_step_converges(ctrl):
     """Rotor 4 stuck at 0.66 Omega_max: roll/pitch still track, yaw is left free."""
     ctrl.reset()
     refs = np.tile([0.1, -0.05], (50, 1))
-    eta, cmds = simulate_attitude(ctrl, refs, HOVER, rotor=4, Omega_alpha_sq=OA)
+    run = simulate_attitude(ctrl, refs, HOVER, rotor=4, Omega_alpha_sq=OA)
+    eta, cmds = run.eta, run.commands
     assert all(c.ok for c in cmds)
     assert np.max(np.abs(eta[-10:, :2] - [0.1, -0.05])) < 1e-3
     assert all(c.speeds_ref[3] == pytest.approx(0.66 * P.Omega_max) for c in cmds)

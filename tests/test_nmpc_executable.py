@@ -1,42 +1,33 @@
 """The rebuild path through Pyomo's SolverFactory('ipopt') and an ``ipopt`` executable.
 
 No real executable exists here, so a stand-in speaking the AMPL protocol
-(tests/support/ipopt_shim.py, over casadi's IPOPT) is put on PATH: this
-exercises the route a user with `idaes get-extensions` or conda would take.
+(tests/support/ipopt_shim.py, over casadi's IPOPT) is put on PATH
+(tests/support/ipopt_exe.py): this exercises the route a user with
+`idaes get-extensions` or conda would take.
 """
 
 from __future__ import annotations
 
-import os
-import stat
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from pyomo.common import Executable
 
 from quadftc_pyomo.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
 from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
 from quadftc_pyomo.nmpc.solvers import make_solver
 from quadftc_pyomo.params import QuadParams
 
+from .support import ipopt_exe
 from .test_nmpc_solvers import _agree
 
 P = QuadParams()
-SHIM = Path(__file__).resolve().parent / "support" / "ipopt_shim.py"
 
 
 @pytest.fixture
-def ipopt_on_path(tmp_path, monkeypatch):
-    exe = tmp_path / "ipopt"
-    exe.write_text(f'#!/bin/sh\nexec "{sys.executable}" "{SHIM}" "$@"\n')
-    exe.chmod(exe.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
-    monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ.get('PATH', '')}")
-    Executable("ipopt").rehash()
-    yield exe
-    monkeypatch.undo()
-    Executable("ipopt").rehash()
+def ipopt_on_path(tmp_path):
+    with ipopt_exe.ipopt_on_path(tmp_path) as exe:
+        yield exe
 
 
 def test_rebuild_uses_the_executable_and_agrees_with_persistent(ipopt_on_path):

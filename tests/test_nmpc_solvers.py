@@ -8,7 +8,7 @@ import pytest
 from quadftc_pyomo import allocation as al
 from quadftc_pyomo.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
 from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.nmpc.solvers import FEAS_TOL, SolveTiming, make_solver
+from quadftc_pyomo.nmpc.solvers import FEAS_TOL, NMPCSolver, SolveTiming, make_solver, starts_cold
 from quadftc_pyomo.params import FaultAllocation, QuadParams
 
 P = QuadParams()
@@ -74,8 +74,26 @@ def test_paths_agree_fault(rotor):
            np.random.default_rng(20 + rotor), 2)  # fmt: skip
 
 
+@pytest.mark.parametrize(
+    ("previous_key", "key", "previous_ok", "cold"),
+    [
+        (None, "healthy", True, True),  # first step, or after reset()
+        ("healthy", "healthy", True, False),  # same model, accepted: warm
+        ("healthy", 4, True, True),  # mode switch
+        (4, "healthy", True, True),  # back to healthy
+        (4, 2, True, True),  # another stuck rotor
+        (4, 4, True, False),
+        (4, 4, False, True),  # previous step failed or fell back (D6)
+        ("healthy", "healthy", False, True),
+    ],
+)
+def test_starts_cold_rule(previous_key, key, previous_ok, cold):
+    assert starts_cold(previous_key, key, previous_ok) is cold
+
+
 def test_solver_info_and_timing():
     for s in _pair(lambda: build_healthy_model(P, healthy_nmpc_defaults())):
+        assert isinstance(s, NMPCSolver)
         assert s.info["path"] in ("persistent", "rebuild")
         assert "ipopt" in s.info["route"].lower()
         assert s.info["ipopt_version"]

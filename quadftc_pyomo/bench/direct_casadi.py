@@ -11,6 +11,7 @@ variable. Decision vector, stage by stage: ``[u(s), eta(s+1), omega(s+1)]``.
 Warm start: the previous primal and dual solution shifted one stage (last
 stage kept), with the same IPOPT and nlpsol options as the ``persistent`` path;
 the solvers are called through ``Function.buffer()`` on arrays bound once.
+:meth:`DirectNMPC.resolve_at_optimum` times IPOPT's fixed cost per call.
 """
 
 from __future__ import annotations
@@ -21,15 +22,14 @@ import casadi as ca
 import numpy as np
 
 from .. import allocation as al
-from ..config import IpoptSettings, NMPCSettings
 from ..nmpc.model import PITCH_BOUND, euler_step
 from ..nmpc.solvers import ACCEPTED, bind_buffers, ipopt_options
 from ..params import FaultAllocation, QuadParams
-from .paths import StepOutcome
+from .interface import PathSpec, StepOutcome
 from .sequence import Problem
 
 
-def _rhs_sx(params: QuadParams, dt: float, eta, omega, tau):
+def rhs_sx(params: QuadParams, dt: float, eta, omega, tau):
     """Euler step (18) in SX; ``tau`` in N m."""
     phi, theta = eta[0], eta[1]
     wx, wy, wz = omega[0], omega[1], omega[2]
@@ -43,45 +43,71 @@ def _rhs_sx(params: QuadParams, dt: float, eta, omega, tau):
     return eta + dt * rate, omega + dt * (gyro + tau) / J  # (18a), (18b) corrected (D2)
 
 
+def yaw_torque_sx(fa: FaultAllocation, Oa, T_r, tau_c):
+    """Uncontrolled yaw torque (26) of the fault model, as an SX expression [N m]."""
+    k = fa.yaw_gain
+    return 4.0 * fa.M4_i * Oa + k[0] * T_r + k[1] * tau_c[0] + k[2] * tau_c[1]  # (26)
+
+
+def torque_set_rows(spec: PathSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sets (20)/(25) as rows ``G0 T_r - g_a Omega_alpha^2 + B u`` in [0, 1].
+
+    Returns ``(G0, g_a, B)``; ``g_a`` is zero for the healthy model and ``B``
+    acts on the scaled torques u (D3).
+    """
+    params, fa = spec.params, spec.allocation
+    if fa is not None:
+        G = fa.M_hat_not_i_inv / params.Omega_max_sq  # (25)
+        g_alpha = G @ fa.M_hat_i
+    else:
+        G = params.M_inv / params.Omega_max_sq  # (20)
+        g_alpha = np.zeros(G.shape[0])
+    return G[:, 0], g_alpha, G[:, 1:] * params.torque_scale[: spec.n_c]
+
+
+def _shift(N: int, nb: int) -> np.ndarray:
+    """Index map: stage block s takes block s+1, the last block is kept."""
+    blocks = np.minimum(np.arange(N) + 1, N - 1)
+    return (blocks[:, None] * nb + np.arange(nb)[None, :]).ravel()
+
+
 class DirectNMPC:
     """Healthy (19)-(20) or fault (23)-(28) NMPC as a hand-written CasADi NLP.
 
     Parameters
     ----------
-    params : QuadParams
-    settings : NMPCSettings
-        Horizon, weights, prediction step.
-    ipopt : IpoptSettings
-    kind : {"healthy", "fault"}
-    rotor : int
-        Stuck rotor (1-based) for ``kind="fault"``.
+    spec : PathSpec
+        Vehicle, horizon, weights, prediction step, IPOPT settings, model.
     """
 
     name = "direct_casadi"
 
-    def __init__(
-        self,
-        params: QuadParams,
-        settings: NMPCSettings,
-        ipopt: IpoptSettings,
-        kind: str,
-        rotor: int = 4,
-    ) -> None:
-        self.params = params
-        self.kind = kind
-        self.fault = kind == "fault"
-        self.fa = FaultAllocation.for_rotor(params, rotor) if self.fault else None
-        self.horizon = N = int(settings.horizon)
-        self.dt = float(settings.dt)
-        self.n_c = n_c = 2 if self.fault else 3
-        if settings.n_axes != n_c:
-            raise ValueError(f"{kind} NMPC needs {n_c} weights, got {settings.n_axes}")
-        ts = params.torque_scale
-        self.ts = ts
+    def __init__(self, spec: PathSpec) -> None:
+        self.params = spec.params
+        self.kind = spec.kind
+        self.fault = spec.fault
+        self.fa = spec.allocation
+        self.horizon = spec.horizon
+        self.dt = float(spec.settings.dt)
+        self.n_c = spec.n_c
+        self.ts = spec.params.torque_scale
+        self.nb = self.n_c + 6  # one stage block: u(s), eta(s+1), omega(s+1)
+        nlp = self._formulate(spec)
+        base = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
+        solvers = [ca.nlpsol(f"direct_{self.kind}_{tag}", "ipopt", nlp,
+                             {**base, "ipopt": ipopt_options(spec.ipopt, tag == "warm")})
+                   for tag in ("cold", "warm")]  # fmt: skip
+        self._shift_x = _shift(self.horizon, self.nb)
+        self._shift_g = _shift(self.horizon, self.ng_stage)
+        self._bind(solvers, nlp["p"].numel())
+        self._has_warm = False
+        self.last_x: np.ndarray | None = None
+        self.info = {"path": self.name, "route": "casadi.nlpsol(ipopt) on a hand-written SX NLP"}
 
+    def _formulate(self, spec: PathSpec) -> dict:
+        """The NLP ``{x, p, f, g}``; sets ``lbg, ubg, lbx, ubx, ng_stage``."""
+        N, nb, n_c, fault = self.horizon, self.nb, self.n_c, self.fault
         # ---- decision variables and parameters
-        nb = n_c + 6  # one stage block: u(s), eta(s+1), omega(s+1)
-        self.nb = nb
         w = ca.SX.sym("w", N * nb)
         p = ca.SX.sym("p", 6 + 2 * n_c + 2)  # eta0, omega0, eta_ref, T_r, u_prev, Oa^2
         eta0, omega0 = p[0:3], p[3:6]
@@ -90,77 +116,43 @@ class DirectNMPC:
         U = [w[s * nb : s * nb + n_c] for s in range(N)]
         ETA = [eta0] + [w[s * nb + n_c : s * nb + n_c + 3] for s in range(N)]
         OMEGA = [omega0] + [w[s * nb + n_c + 3 : (s + 1) * nb] for s in range(N)]
-
-        # ---- torque sets (20)/(25) as G0 T_r - g_a Oa^2 + B u in [0, 1]
-        if self.fault:
-            fa = self.fa
-            G = fa.M_hat_not_i_inv / params.Omega_max_sq
-            g_alpha = G @ fa.M_hat_i
-            k = fa.yaw_gain
-            c_alpha = 4.0 * fa.M4_i  # (26)
-        else:
-            G = params.M_inv / params.Omega_max_sq
-            g_alpha = np.zeros(G.shape[0])
-        B = G[:, 1:] * ts[:n_c]
-
+        G0, g_alpha, B = (ca.DM(a) for a in torque_set_rows(spec))  # (20)/(25)
+        n_set = G0.numel()
         # ---- dynamics, constraints, objective
         g, lbg, ubg = [], [], []
         f = 0
-        Q, R = settings.Q_eta, settings.Q_dtau
+        Q, R = spec.settings.Q_eta, spec.settings.Q_dtau
         for s in range(N):
-            tau_c = U[s] * ca.DM(ts[:n_c])
-            if self.fault:
-                yaw = c_alpha * Oa + k[0] * T_r + k[1] * tau_c[0] + k[2] * tau_c[1]  # (26)
-                tau = ca.vertcat(tau_c, yaw)
-            else:
-                tau = tau_c
-            e_next, w_next = _rhs_sx(params, self.dt, ETA[s], OMEGA[s], tau)  # (18)
-            g += [ETA[s + 1] - e_next, OMEGA[s + 1] - w_next]
-            lbg += [0.0] * 6
-            ubg += [0.0] * 6
-            g.append(ca.DM(G[:, 0]) * T_r - ca.DM(g_alpha) * Oa + ca.mtimes(ca.DM(B), U[s]))
-            lbg += [0.0] * G.shape[0]  # (20)/(25)
-            ubg += [1.0] * G.shape[0]
+            tau = U[s] * ca.DM(self.ts[:n_c])
+            if fault:
+                tau = ca.vertcat(tau, yaw_torque_sx(self.fa, Oa, T_r, tau))  # (26)
+            e_next, w_next = rhs_sx(self.params, self.dt, ETA[s], OMEGA[s], tau)  # (18)
+            g += [ETA[s + 1] - e_next, OMEGA[s + 1] - w_next, G0 * T_r - g_alpha * Oa + B @ U[s]]
+            lbg += [0.0] * (6 + n_set)  # (18) equalities, then (20)/(25) in [0, 1]
+            ubg += [0.0] * 6 + [1.0] * n_set
             prev = u_prev if s == 0 else U[s - 1]
             for c in range(n_c):
                 f += Q[c] * (ETA[s + 1][c] - ref[c]) ** 2  # state cost, s = 1..N (D4)
                 f += R[c] * (U[s][c] - prev[c]) ** 2  # increments from u(-1) (D4)
-        self.ng_stage = 6 + G.shape[0]
+        self.ng_stage = 6 + n_set
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        lbx = np.full(N * nb, -np.inf)
-        ubx = np.full(N * nb, np.inf)
+        self.lbx, self.ubx = np.full(N * nb, -np.inf), np.full(N * nb, np.inf)
         pitch = np.arange(N) * nb + n_c + 1
-        lbx[pitch], ubx[pitch] = -PITCH_BOUND, PITCH_BOUND  # D13
-        self.lbx, self.ubx = lbx, ubx
-        self.nlp = {"x": w, "p": p, "f": f, "g": ca.vertcat(*g)}
-        base = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
-        cold = ca.nlpsol(f"direct_{kind}_cold", "ipopt", self.nlp,
-                         {**base, "ipopt": ipopt_options(ipopt, False)})  # fmt: skip
-        warm = ca.nlpsol(f"direct_{kind}_warm", "ipopt", self.nlp,
-                         {**base, "ipopt": ipopt_options(ipopt, True)})  # fmt: skip
-        self._shift_x = self._shift(N, nb)
-        self._shift_g = self._shift(N, self.ng_stage)
+        self.lbx[pitch], self.ubx[pitch] = -PITCH_BOUND, PITCH_BOUND  # D13
+        return {"x": w, "p": p, "f": f, "g": ca.vertcat(*g)}
 
-        # ---- arrays bound once to the solvers' buffers: no DM conversion per step
-        nx, ng = N * nb, len(lbg)
-        self._x0, self._p = np.zeros(nx), np.zeros(p.numel())
+    def _bind(self, solvers: list, n_p: int) -> None:
+        """Arrays bound once to the solvers' buffers: no DM conversion per step."""
+        nx, ng = len(self.lbx), len(self.lbg)
+        self._x0, self._p = np.zeros(nx), np.zeros(n_p)
         self._lam_x0, self._lam_g0 = np.zeros(nx), np.zeros(ng)
         self._x, self._f, self._g = np.zeros(nx), np.zeros(1), np.zeros(ng)
-        self._lam_x, self._lam_g, self._lam_p = np.zeros(nx), np.zeros(ng), np.zeros(p.numel())
+        self._lam_x, self._lam_g, self._lam_p = np.zeros(nx), np.zeros(ng), np.zeros(n_p)
         ins = {"x0": self._x0, "p": self._p, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg,
                "ubg": self.ubg, "lam_x0": self._lam_x0, "lam_g0": self._lam_g0}  # fmt: skip
         outs = {"x": self._x, "f": self._f, "g": self._g, "lam_x": self._lam_x,
                 "lam_g": self._lam_g, "lam_p": self._lam_p}  # fmt: skip
-        self._fns = [(fn, *bind_buffers(fn, ins, outs)) for fn in (cold, warm)]
-        self._has_warm = False
-        self.last_x: np.ndarray | None = None
-        self.info = {"path": self.name, "route": "casadi.nlpsol(ipopt) on a hand-written SX NLP"}
-
-    @staticmethod
-    def _shift(N: int, nb: int) -> np.ndarray:
-        """Index map: stage block s takes block s+1, the last block is kept."""
-        blocks = np.minimum(np.arange(N) + 1, N - 1)
-        return (blocks[:, None] * nb + np.arange(nb)[None, :]).ravel()
+        self._cold, self._warm = (bind_buffers(fn, ins, outs) for fn in solvers)
 
     def reset(self) -> None:
         """Next solve starts cold, from a rollout holding u(-1)."""
@@ -185,8 +177,9 @@ class DirectNMPC:
             eta, omega = e, w
         return x0
 
-    def solve(self, pr: Problem) -> StepOutcome:
-        """One NMPC step on problem ``pr``; torques in scaled units."""
+    def solve(self, problem: Problem) -> StepOutcome:
+        """One NMPC step on ``problem``; torques in scaled units."""
+        pr = problem
         t0 = time.perf_counter()
         n_c, p = self.n_c, self._p
         p[0:3], p[3:6] = pr.eta, pr.omega
@@ -196,22 +189,39 @@ class DirectNMPC:
             np.take(self._x, self._shift_x, out=self._x0)
             np.take(self._lam_x, self._shift_x, out=self._lam_x0)
             np.take(self._lam_g, self._shift_g, out=self._lam_g0)
-            _, buf, run = self._fns[1]
+            buf, run = self._warm
         else:
             self._x0[:] = self.rollout(pr)
-            _, buf, run = self._fns[0]
+            buf, run = self._cold
+        out = self._run(buf, run, t0)
+        self._has_warm = out.ok
+        return out
+
+    def resolve_at_optimum(self) -> StepOutcome:
+        """Solve the last problem again, warm from its own primal-dual optimum.
+
+        IPOPT then stops after 0 iterations, so ``solve_ms`` is its fixed
+        cost per call (set-up, one KKT factorisation, checks). Needs a
+        previous accepted :meth:`solve`; leaves the warm start as it was.
+        """
+        if not self._has_warm:
+            raise RuntimeError("resolve_at_optimum needs a previous accepted solve")
+        t0 = time.perf_counter()
+        self._x0[:], self._lam_x0[:], self._lam_g0[:] = self._x, self._lam_x, self._lam_g
+        return self._run(*self._warm, t0)
+
+    def _run(self, buf, run, t0: float) -> StepOutcome:
+        """Call IPOPT on the bound arrays; the outcome timed from ``t0``."""
         t1 = time.perf_counter()
         run()
         stats = buf.stats()
         t2 = time.perf_counter()
         status = stats["return_status"]
-        ok = status in ACCEPTED
-        self._has_warm = ok
         self.last_x = self._x
-        u0 = self._x[:n_c].copy()
+        u0 = self._x[: self.n_c].copy()
         t3 = time.perf_counter()
         return StepOutcome(
-            ok=ok, status=status, iterations=int(stats["iter_count"]), u=u0,
+            ok=status in ACCEPTED, status=status, iterations=int(stats["iter_count"]), u=u0,
             total_ms=1e3 * (t3 - t0), update_ms=1e3 * (t1 - t0), solve_ms=1e3 * (t2 - t1),
             load_ms=1e3 * (t3 - t2),
         )  # fmt: skip

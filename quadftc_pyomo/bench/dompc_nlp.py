@@ -31,12 +31,11 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from ..config import IpoptSettings, NMPCSettings
+from ..config import IpoptSettings
 from ..nmpc.model import PITCH_BOUND
 from ..nmpc.solvers import ACCEPTED, ipopt_options
-from ..params import FaultAllocation, QuadParams
-from .direct_casadi import _rhs_sx
-from .paths import StepOutcome
+from .direct_casadi import rhs_sx, torque_set_rows, yaw_torque_sx
+from .interface import PathSpec, StepOutcome
 from .sequence import Problem
 
 
@@ -60,67 +59,25 @@ def _import_dompc():
 class DompcNMPC:
     """Healthy or fault NMPC as a ``do_mpc.controller.MPC``.
 
-    Parameters are those of :class:`~quadftc_pyomo.bench.direct_casadi.DirectNMPC`.
+    Parameters
+    ----------
+    spec : PathSpec
+        As for :class:`~quadftc_pyomo.bench.direct_casadi.DirectNMPC`.
     """
 
     name = "do-mpc"
 
-    def __init__(
-        self,
-        params: QuadParams,
-        settings: NMPCSettings,
-        ipopt: IpoptSettings,
-        kind: str,
-        rotor: int = 4,
-    ) -> None:
+    def __init__(self, spec: PathSpec) -> None:
         do_mpc = _import_dompc()
-        self.kind = kind
-        self.fault = kind == "fault"
-        self.horizon = N = int(settings.horizon)
-        self.n_c = n_c = 2 if self.fault else 3
-        ts = params.torque_scale
-
-        # ---- model: states, inputs, per-step parameters, dynamics (18)
-        model = do_mpc.model.Model("discrete", "SX")
-        eta = model.set_variable("_x", "eta", (3, 1))
-        omega = model.set_variable("_x", "omega", (3, 1))
-        u = model.set_variable("_u", "u", (n_c, 1))
-        ref = model.set_variable("_tvp", "eta_ref", (n_c, 1))
-        T_r = model.set_variable("_tvp", "T_r")
-        Oa = model.set_variable("_tvp", "Oa_sq")
-        tau_c = u * ca.DM(ts[:n_c])
-        if self.fault:
-            fa = FaultAllocation.for_rotor(params, rotor)
-            k = fa.yaw_gain
-            yaw = 4.0 * fa.M4_i * Oa + k[0] * T_r + k[1] * tau_c[0] + k[2] * tau_c[1]  # (26)
-            tau = ca.vertcat(tau_c, yaw)
-            G = fa.M_hat_not_i_inv / params.Omega_max_sq
-            g_alpha = G @ fa.M_hat_i
-        else:
-            tau = tau_c
-            G = params.M_inv / params.Omega_max_sq
-            g_alpha = np.zeros(G.shape[0])
-        e_next, w_next = _rhs_sx(params, float(settings.dt), eta, omega, tau)
-        model.set_rhs("eta", e_next)  # (18a)
-        model.set_rhs("omega", w_next)  # (18b), D2
-        model.setup()
-
-        # ---- controller: horizon, cost (D4), increments, constraints
+        self.kind = spec.kind
+        self.horizon = spec.horizon
+        model, sym = self._model(do_mpc, spec)
         mpc = do_mpc.controller.MPC(model)
-        mpc.settings.n_horizon = N
-        mpc.settings.t_step = float(settings.dt)
+        mpc.settings.n_horizon = spec.horizon
+        mpc.settings.t_step = float(spec.settings.dt)
         mpc.settings.store_full_solution = False
-        mpc.settings.nlpsol_opts = self._opts(ipopt, warm=True)
-        Q = ca.DM(settings.Q_eta)
-        err = eta[:n_c] - ref
-        stage = ca.sum1(Q * err**2)
-        mpc.set_objective(lterm=stage, mterm=stage)  # (19)/(28): s = 0..N, s = 0 constant
-        mpc.set_rterm(u=np.asarray(settings.Q_dtau, dtype=float))  # from mpc.u0 = u(-1)
-        body = ca.DM(G[:, 0]) * T_r - ca.DM(g_alpha) * Oa + ca.mtimes(ca.DM(G[:, 1:] * ts[:n_c]), u)
-        mpc.set_nl_cons("set_upper", body, ub=1.0)  # (20)/(25) upper
-        mpc.set_nl_cons("set_lower", -body, ub=0.0)  # (20)/(25) lower
-        mpc.bounds["lower", "_x", "eta"] = np.array([-np.inf, -PITCH_BOUND, -np.inf])  # D13
-        mpc.bounds["upper", "_x", "eta"] = np.array([np.inf, PITCH_BOUND, np.inf])
+        mpc.settings.nlpsol_opts = self._opts(spec.ipopt, warm=True)
+        self._controller(mpc, spec, sym)
         self._tvp = mpc.get_tvp_template()
         mpc.set_tvp_fun(lambda t_now: self._tvp)
         with warnings.catch_warnings():
@@ -128,10 +85,45 @@ class DompcNMPC:
             mpc.setup()
         self.mpc = mpc
         self._warm_S = mpc.S
-        self._cold_S = ca.nlpsol("S_cold", "ipopt", mpc.nlp, self._opts(ipopt, warm=False))
+        self._cold_S = ca.nlpsol("S_cold", "ipopt", mpc.nlp, self._opts(spec.ipopt, warm=False))
         self._cold = True
-        self.info = {"path": self.name, "route": "do_mpc.controller.MPC.make_step",
+        self.info = {"path": self.name, "route": "do_mpc.controller.MPC.make_step, casadi ipopt",
                      "do_mpc_version": dompc_version()}  # fmt: skip
+
+    @staticmethod
+    def _model(do_mpc, spec: PathSpec) -> tuple:
+        """Discrete model (states, inputs, per-step parameters, dynamics (18)), its symbols."""
+        n_c = spec.n_c
+        model = do_mpc.model.Model("discrete", "SX")
+        eta = model.set_variable("_x", "eta", (3, 1))
+        omega = model.set_variable("_x", "omega", (3, 1))
+        u = model.set_variable("_u", "u", (n_c, 1))
+        ref = model.set_variable("_tvp", "eta_ref", (n_c, 1))
+        T_r = model.set_variable("_tvp", "T_r")
+        Oa = model.set_variable("_tvp", "Oa_sq")
+        tau = u * ca.DM(spec.params.torque_scale[:n_c])
+        if spec.fault:
+            tau = ca.vertcat(tau, yaw_torque_sx(spec.allocation, Oa, T_r, tau))  # (26)
+        e_next, w_next = rhs_sx(spec.params, float(spec.settings.dt), eta, omega, tau)
+        model.set_rhs("eta", e_next)  # (18a)
+        model.set_rhs("omega", w_next)  # (18b), D2
+        model.setup()
+        return model, {"eta": eta, "u": u, "eta_ref": ref, "T_r": T_r, "Oa": Oa}
+
+    @staticmethod
+    def _controller(mpc, spec: PathSpec, sym: dict) -> None:
+        """Cost (D4), increments from u(-1), sets (20)/(25), pitch bound D13."""
+        u, T_r, Oa = sym["u"], sym["T_r"], sym["Oa"]
+        err = sym["eta"][: spec.n_c] - sym["eta_ref"]
+        stage = ca.sum1(ca.DM(spec.settings.Q_eta) * err**2)
+        mpc.set_objective(lterm=stage, mterm=stage)  # (19)/(28): s = 0..N, s = 0 constant
+        mpc.set_rterm(u=np.asarray(spec.settings.Q_dtau, dtype=float))  # from mpc.u0 = u(-1)
+        G0, g_alpha, B = (ca.DM(a) for a in torque_set_rows(spec))
+        body = G0 * T_r - g_alpha * Oa + ca.mtimes(B, u)
+        mpc.set_nl_cons("set_upper", body, ub=1.0)  # (20)/(25) upper
+        mpc.set_nl_cons("set_lower", -body, ub=0.0)  # (20)/(25) lower
+        mpc.bounds["lower", "_x", "eta"] = np.array([-np.inf, -PITCH_BOUND, -np.inf])  # D13
+        mpc.bounds["upper", "_x", "eta"] = np.array([np.inf, PITCH_BOUND, np.inf])
 
     @staticmethod
     def _opts(ipopt: IpoptSettings, warm: bool) -> dict:
@@ -142,9 +134,9 @@ class DompcNMPC:
         """Next solve starts from do-mpc's initial guess, with cold IPOPT options."""
         self._cold = True
 
-    def solve(self, pr: Problem) -> StepOutcome:
-        """One ``make_step`` on problem ``pr``."""
-        mpc = self.mpc
+    def solve(self, problem: Problem) -> StepOutcome:
+        """One ``make_step`` on ``problem``."""
+        pr, mpc = problem, self.mpc
         t0 = time.perf_counter()
         tvp = self._tvp
         tvp["_tvp", :, "eta_ref"] = ca.DM(pr.eta_ref)

@@ -1,53 +1,32 @@
-"""Solve paths under benchmark, behind one small interface.
+"""The solve paths under benchmark, built by name (:func:`make_path`).
 
-Every path is an object with ``name``, ``kind``, ``horizon``, ``reset()`` and
-``solve(problem) -> StepOutcome``. :class:`PackagePath` wraps the package's
-own ``persistent`` and ``rebuild`` solvers (:mod:`quadftc_pyomo.nmpc.solvers`),
-which take u(-1) directly, so no hook in the NMPC package is needed. The
-direct CasADi and do-mpc paths live in :mod:`.direct_casadi` and
-:mod:`.dompc_nlp`.
+:class:`PackagePath` wraps the package's own ``persistent`` and ``rebuild``
+solvers (:mod:`quadftc_pyomo.nmpc.solvers`), which take u(-1) directly, so
+the benchmark needs no hook in the NMPC package. ``rebuild`` goes through an
+``ipopt`` executable when one is on the PATH and through casadi's IPOPT
+otherwise (its ``info["route"]`` says which). The direct CasADi floor and
+do-mpc live in :mod:`.direct_casadi` and :mod:`.dompc_nlp`; all satisfy
+:class:`~quadftc_pyomo.bench.interface.SolvePath`.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
-from ..config import IpoptSettings, NMPCSettings
+from ..config import NMPCSettings
 from ..nmpc.model import build_fault_model, build_healthy_model
 from ..nmpc.solvers import make_solver
-from ..params import QuadParams
+from .interface import PathSpec, SolvePath, StepOutcome
 from .sequence import Problem
 
+FLOOR = "direct_casadi"
+"""Reference path for the agreement check and the floor ratio."""
 
-@dataclass(frozen=True)
-class StepOutcome:
-    """Result of one benchmarked solve.
-
-    Attributes
-    ----------
-    ok : bool
-        Accepted IPOPT status (and, where the path checks it, feasible point).
-    status : str
-    iterations : int
-    u : ndarray
-        First-stage scaled torques u(0).
-    total_ms : float
-        Wall time of ``solve`` as seen by the benchmark [ms].
-    update_ms, solve_ms, load_ms : float
-        The path's own split (NaN where the path has none) [ms].
-    """
-
-    ok: bool
-    status: str
-    iterations: int
-    u: np.ndarray
-    total_ms: float
-    update_ms: float = float("nan")
-    solve_ms: float = float("nan")
-    load_ms: float = float("nan")
+PATH_NAMES = ("rebuild", "persistent", "do-mpc", FLOOR)
+"""Every path, in the order of the report."""
 
 
 def with_horizon(settings: NMPCSettings, horizon: int | None) -> NMPCSettings:
@@ -61,38 +40,27 @@ class PackagePath:
     Parameters
     ----------
     path : {"persistent", "rebuild"}
-    params : QuadParams
-    settings : NMPCSettings
-        Horizon and weights of this NMPC.
-    ipopt : IpoptSettings
-    kind : {"healthy", "fault"}
-    rotor : int
-        Stuck rotor for ``kind="fault"``.
+    spec : PathSpec
     """
 
-    def __init__(
-        self,
-        path: str,
-        params: QuadParams,
-        settings: NMPCSettings,
-        ipopt: IpoptSettings,
-        kind: str,
-        rotor: int = 4,
-    ) -> None:
+    def __init__(self, path: str, spec: PathSpec) -> None:
         self.name = path
-        self.kind = kind
-        self.horizon = int(settings.horizon)
-        if kind == "healthy":
-            model = build_healthy_model(params, settings)
+        self.kind = spec.kind
+        self.horizon = spec.horizon
+        if spec.fault:
+            model = build_fault_model(spec.params, spec.settings, spec.rotor)
         else:
-            model = build_fault_model(params, settings, rotor)
-        self.solver = make_solver(path, params, model, ipopt)
+            model = build_healthy_model(spec.params, spec.settings)
+        self.solver = make_solver(path, spec.params, model, spec.ipopt)
         self.info = dict(self.solver.info)
 
     def reset(self) -> None:
+        """Forget the warm start: the next solve starts from the rollout guess."""
         self.solver.reset()
 
-    def solve(self, p: Problem) -> StepOutcome:
+    def solve(self, problem: Problem) -> StepOutcome:
+        """One controller solve of ``problem`` (scaled torques)."""
+        p = problem
         t0 = time.perf_counter()
         res = self.solver.solve(p.eta, p.omega, p.eta_ref, p.T_r, p.u_prev, p.Omega_alpha_sq)
         t1 = time.perf_counter()
@@ -104,6 +72,16 @@ class PackagePath:
         )  # fmt: skip
 
 
-def default_ipopt() -> IpoptSettings:
-    """IPOPT settings of the paper's scenario (config defaults)."""
-    return IpoptSettings()
+def make_path(name: str, spec: PathSpec) -> SolvePath:
+    """The path ``name`` (one of :data:`PATH_NAMES`) for the NMPC of ``spec``."""
+    if name in ("persistent", "rebuild"):
+        return PackagePath(name, spec)
+    if name == FLOOR:
+        from .direct_casadi import DirectNMPC
+
+        return DirectNMPC(spec)
+    if name == "do-mpc":
+        from .dompc_nlp import DompcNMPC
+
+        return DompcNMPC(spec)
+    raise ValueError(f"unknown solve path {name!r}; known: {', '.join(PATH_NAMES)}")

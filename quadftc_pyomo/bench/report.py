@@ -1,7 +1,7 @@
-"""Statistics, tables and figures of the benchmark (results/timings.*).
+"""Statistics and tables of the benchmark (results/timings.csv, timings.md).
 
 Every number of ``timings.md`` comes from ``timings.csv``; both are written
-atomically (temporary file + ``os.replace``).
+atomically (temporary file + ``os.replace``). Figures: :mod:`.plots`.
 """
 
 from __future__ import annotations
@@ -12,14 +12,11 @@ import platform
 import numpy as np
 import pandas as pd
 
-from ..atomic import atomic_savefig
-from .runner import FLOOR, Record
+from ..paper import ATTITUDE_PERIOD_S, NMPC_MEAN_MS
+from .replay import Record
 
-PAPER_MS = {"healthy": 49.5, "fault": 60.0}
-"""Mean NMPC time per step reported by the paper [ms] (healthy N_p = 5, fault N_f = 8)."""
-
-PERIOD_MS = 10.0
-"""Sampling period of the attitude NMPC [ms] (100 Hz, paper Sec. 4)."""
+PERIOD_MS = 1e3 * ATTITUDE_PERIOD_S
+"""Sampling period of the attitude NMPC [ms] (:data:`quadftc_pyomo.paper.ATTITUDE_PERIOD_S`)."""
 
 U_TOL = 1e-5
 """Accepted first-stage torque disagreement with the floor [scaled units] (IPOPT tol 1e-8)."""
@@ -28,30 +25,39 @@ COLUMNS = [
     "section", "path", "nmpc", "horizon", "n", "n_failed", "mean_ms", "median_ms", "p95_ms",
     "p99_ms", "max_ms", "mean_iter", "ratio_to_paper", "speedup_vs_paper",
     "ratio_to_floor_median", "share_over_period", "max_du_vs_floor", "n_du_over_tol",
-    "update_ms_mean", "solve_ms_mean", "load_ms_mean", "note",
+    "update_ms_mean", "solve_ms_mean", "load_ms_mean", "in_loop_over_replay_median", "note",
 ]  # fmt: skip
 """Columns of ``timings.csv``."""
 
-PATH_ORDER = ("rebuild", "persistent", "do-mpc", "direct_casadi")
+
+def _row(section: str, path: str, kind: str, horizon: int, n: int, n_failed: int,
+         note: str = "") -> dict:  # fmt: skip
+    row = dict.fromkeys(COLUMNS, np.nan)
+    row.update(section=section, path=path, nmpc=kind, horizon=horizon, n=n,
+               n_failed=n_failed, note=note)  # fmt: skip
+    return row
+
+
+def _time_stats(t: np.ndarray, kind: str) -> dict:
+    """Mean, quantiles, max [ms] of the times ``t``, against the paper and the period."""
+    paper = NMPC_MEAN_MS[kind]
+    return dict(
+        mean_ms=t.mean(), median_ms=np.median(t), p95_ms=np.percentile(t, 95),
+        p99_ms=np.percentile(t, 99), max_ms=t.max(), ratio_to_paper=t.mean() / paper,
+        speedup_vs_paper=paper / t.mean(), share_over_period=float((t > PERIOD_MS).mean()),
+    )  # fmt: skip
 
 
 def stats_row(section: str, rec: Record, floor: Record | None, note: str = "") -> dict:
     """One row of :data:`COLUMNS` for the record ``rec``."""
     t = rec.array("total_ms")
     ok = np.array([o.ok for o in rec.outcomes], dtype=bool)
-    n = len(t)
-    row = dict.fromkeys(COLUMNS, np.nan)
-    row.update(section=section, path=rec.path, nmpc=rec.kind, horizon=rec.horizon, n=n,
-               n_failed=int((~ok).sum()), note=note)  # fmt: skip
-    if n == 0:
+    row = _row(section, rec.path, rec.kind, rec.horizon, len(t), int((~ok).sum()), note)
+    if len(t) == 0:
         return row
-    paper = PAPER_MS[rec.kind]
     du = np.array(rec.du, dtype=float)
     row.update(
-        mean_ms=t.mean(), median_ms=np.median(t), p95_ms=np.percentile(t, 95),
-        p99_ms=np.percentile(t, 99), max_ms=t.max(), mean_iter=rec.array("iterations").mean(),
-        ratio_to_paper=t.mean() / paper, speedup_vs_paper=paper / t.mean(),
-        share_over_period=float((t > PERIOD_MS).mean()),
+        **_time_stats(t, rec.kind), mean_iter=rec.array("iterations").mean(),
         max_du_vs_floor=float(np.nanmax(du)) if np.isfinite(du).any() else np.nan,
         n_du_over_tol=int((du > U_TOL).sum()),
         update_ms_mean=np.nanmean(rec.array("update_ms")),
@@ -63,12 +69,30 @@ def stats_row(section: str, rec: Record, floor: Record | None, note: str = "") -
     return row
 
 
+def in_loop_row(log: pd.DataFrame, kind: str, horizon: int, replay_row: dict | None) -> dict:
+    """The closed loop's own NMPC times of mode ``kind`` (log column ``nmpc_ms``).
+
+    ``nmpc_ms`` is the controller's whole attitude step (solve, checks, speed
+    calculator) inside the loop that produced the problem sequence (path
+    ``persistent``). ``in_loop_over_replay_median`` divides its median by the
+    median of ``replay_row`` (the persistent replay of the same problems).
+    """
+    steps = log[(log["mode_rotor"] > 0) == (kind == "fault")]
+    t = steps["nmpc_ms"].to_numpy(float)
+    failed = int(steps["nmpc_fallback"].astype(bool).sum()) if len(steps) else 0
+    row = _row("in_loop", "persistent", kind, horizon, len(t), failed,
+               "closed-loop run of the scenario: log.csv column nmpc_ms")  # fmt: skip
+    if len(t) == 0:
+        return row
+    row.update(_time_stats(t, kind), mean_iter=steps["nmpc_iterations"].to_numpy(float).mean())
+    if replay_row is not None and replay_row["n"] > 0:
+        row["in_loop_over_replay_median"] = row["median_ms"] / replay_row["median_ms"]
+    return row
+
+
 def skipped_row(section: str, path: str, kind: str, horizon: int, note: str) -> dict:
     """A row for a path that did not run, with the reason in ``note``."""
-    row = dict.fromkeys(COLUMNS, np.nan)
-    row.update(section=section, path=path, nmpc=kind, horizon=horizon, n=0, n_failed=0,
-               note=note)  # fmt: skip
-    return row
+    return _row(section, path, kind, horizon, 0, 0, note)
 
 
 def table(rows: list[dict]) -> pd.DataFrame:
@@ -126,10 +150,14 @@ def _fmt(v, spec: str) -> str:
     return format(v, spec)
 
 
-def markdown(df: pd.DataFrame, info: dict, extra: dict) -> str:
-    """``timings.md`` from the table ``df`` (all figures read from it)."""
-    lines = ["# NMPC solve times per step", ""]
-    lines.append(
+HEADS = ["path", "NMPC", "N", "n", "fail", "mean", "median", "p95", "p99", "max", "iter",
+         "x paper", "/ floor", f"> {PERIOD_MS:g} ms", "max du"]  # fmt: skip
+"""Columns of the timing tables of ``timings.md``."""
+
+
+def _intro(info: dict, extra: dict) -> list[str]:
+    return [
+        "# NMPC solve times per step", "",
         f"Produced by `{extra['command']}` from the closed-loop run of "
         f"`{extra['scenario']}` ({extra['n_healthy']} healthy and {extra['n_fault']} fault "
         f"steps{', quick subset' if extra['quick'] else ''}). Method: docs/benchmark.md. "
@@ -137,48 +165,84 @@ def markdown(df: pd.DataFrame, info: dict, extra: dict) -> str:
         "and solver creation excluded); in one process, after an untimed warm-up, each fast "
         f"path replays the whole sequence {extra['rounds']} time(s), the paths taking turns "
         "in a rotating order so that the machine's slow spells fall on all of them; `n` "
-        "counts the solves of all rounds. `rebuild` replays once."
-    )
-    lines += ["", "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), ""]
-    heads = ["path", "NMPC", "N", "n", "fail", "mean", "median", "p95", "p99", "max",
-             "iter", "x paper", "/ floor", "> 10 ms", "max du"]  # fmt: skip
+        "counts the solves of all rounds. `rebuild` replays once. Cold starts follow the "
+        "controller's rule (`nmpc.solvers.starts_cold`).",
+        "", "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), "",
+    ]  # fmt: skip
+
+
+def _timing_table(sub: pd.DataFrame, title: str) -> list[str]:
+    """One section of timing rows (``sub``: rows of one section of the table)."""
+    paper = ", ".join(f"{v:g} ms {k}" for k, v in NMPC_MEAN_MS.items())
+    lines = [f"## {title}", "", f"Times in ms; `x paper` = paper mean ({paper}) / our mean; "
+             "`/ floor` = median / direct-CasADi median; `> {PERIOD_MS:g} ms` = share of steps "
+             f"over the sampling period ({PERIOD_MS:g} ms); `max du` = largest |u(0) - u_floor(0)| "
+             f"(scaled torques, tolerance {U_TOL:g}).", ""]  # fmt: skip
+    lines += ["| " + " | ".join(HEADS) + " |", "|" + "---|" * len(HEADS)]
+    for _, r in sub.iterrows():
+        if r.n == 0:
+            lines.append(f"| {r.path} | {r.nmpc} | {r.horizon} | 0 | "
+                         + " | ".join(["-"] * (len(HEADS) - 4)) + " |")  # fmt: skip
+            continue
+        cells = [r.path, r.nmpc, str(r.horizon), str(r.n), str(r.n_failed),
+                 _fmt(r.mean_ms, ".3f"), _fmt(r.median_ms, ".3f"), _fmt(r.p95_ms, ".3f"),
+                 _fmt(r.p99_ms, ".3f"), _fmt(r.max_ms, ".3f"), _fmt(r.mean_iter, ".1f"),
+                 _fmt(r.speedup_vs_paper, ".0f"), _fmt(r.ratio_to_floor_median, ".2f"),
+                 _fmt(100 * r.share_over_period, ".1f") + " %",
+                 _fmt(r.max_du_vs_floor, ".1e")]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    notes = sub[sub.note.astype(str).str.len() > 0]
+    if not notes.empty:
+        lines.append("")
+        lines += [f"- {r.path}: {r.note}" for _, r in notes.drop_duplicates("note").iterrows()]
+    return lines + [""]
+
+
+def _in_loop_table(df: pd.DataFrame) -> list[str]:
+    """In-loop NMPC times of the closed-loop run beside the replay of the same problems."""
+    loop = df[(df.section == "in_loop") & (df.n > 0)]
+    if loop.empty:
+        return []
+    sc = df[(df.section == "scenario") & (df.path == "persistent")].set_index("nmpc")
+    lines = ["## In the closed loop and in the replay (persistent, scenario horizons)", "",
+             "| NMPC | N | in loop: n | fallbacks | mean | median | p95 | max | "
+             "replay median | in loop / replay |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for _, r in loop.iterrows():
+        rep = sc.median_ms.get(r.nmpc, np.nan)
+        lines.append(f"| {r.nmpc} | {r.horizon} | {r.n} | {r.n_failed} | {_fmt(r.mean_ms, '.3f')} "
+                     f"| {_fmt(r.median_ms, '.3f')} | {_fmt(r.p95_ms, '.3f')} | "
+                     f"{_fmt(r.max_ms, '.3f')} | {_fmt(rep, '.3f')} | "
+                     f"{_fmt(r.in_loop_over_replay_median, '.2f')} |")  # fmt: skip
+    return lines + ["", "Times in ms. In loop: the `nmpc_ms` column of the closed-loop run that "
+                    "produced the problems, i.e. the controller's whole attitude step (solve, "
+                    "checks, speed calculator) between the plant, FDI and logging; replay: the "
+                    "same problems solved back to back (table above). The ratio is of the "
+                    "medians.", ""]  # fmt: skip
+
+
+def _split_table(df: pd.DataFrame) -> list[str]:
+    sc = df[(df.section == "scenario") & (df.n > 0)]
+    lines = ["## Where the time goes (scenario horizons, mean ms per step)", "",
+             "| path | NMPC | update | solve | load |", "|---|---|---|---|---|"]  # fmt: skip
+    for _, r in sc.iterrows():
+        lines.append(f"| {r.path} | {r.nmpc} | {_fmt(r.update_ms_mean, '.3f')} | "
+                     f"{_fmt(r.solve_ms_mean, '.3f')} | {_fmt(r.load_ms_mean, '.3f')} |")
+    return lines + ["", "update: parameters and warm start (rebuild: also the NL file); solve: "
+                    "the solver call (rebuild: also reading the NL file and creating the "
+                    "nlpsol; do-mpc: `make_step`); load: reading and checking the solution.",
+                    ""]  # fmt: skip
+
+
+def markdown(df: pd.DataFrame, info: dict, extra: dict) -> str:
+    """``timings.md`` from the table ``df`` (all figures read from it)."""
+    lines = _intro(info, extra)
     for section, title in (("scenario", "Scenario horizons (paper: N_p = 5, N_f = 8)"),
                            ("horizon", "Horizon scaling")):  # fmt: skip
         sub = df[df.section == section]
-        if sub.empty:
-            continue
-        lines += [f"## {title}", "", "Times in ms; `x paper` = paper mean (49.5 ms healthy, "
-                  "60 ms fault) / our mean; `/ floor` = median / direct-CasADi median; "
-                  "`> 10 ms` = share of steps over the sampling period; `max du` = largest "
-                  f"|u(0) - u_floor(0)| (scaled torques, tolerance {U_TOL:g}).", ""]  # fmt: skip
-        lines += ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
-        for _, r in sub.iterrows():
-            if r.n == 0:
-                lines.append(f"| {r.path} | {r.nmpc} | {r.horizon} | 0 | " + " | ".join(
-                    ["-"] * (len(heads) - 4)) + " |")  # fmt: skip
-                continue
-            cells = [r.path, r.nmpc, str(r.horizon), str(r.n), str(r.n_failed),
-                     _fmt(r.mean_ms, ".3f"), _fmt(r.median_ms, ".3f"), _fmt(r.p95_ms, ".3f"),
-                     _fmt(r.p99_ms, ".3f"), _fmt(r.max_ms, ".3f"), _fmt(r.mean_iter, ".1f"),
-                     _fmt(r.speedup_vs_paper, ".0f"), _fmt(r.ratio_to_floor_median, ".2f"),
-                     _fmt(100 * r.share_over_period, ".1f") + " %",
-                     _fmt(r.max_du_vs_floor, ".1e")]  # fmt: skip
-            lines.append("| " + " | ".join(cells) + " |")
-        notes = sub[sub.note.astype(str).str.len() > 0]
-        if not notes.empty:
-            lines.append("")
-            for _, r in notes.drop_duplicates("note").iterrows():
-                lines.append(f"- {r.path}: {r.note}")
-        lines.append("")
-    sc = df[df.section == "scenario"]
-    lines += ["## Where the time goes (scenario horizons, mean ms per step)", "",
-              "| path | NMPC | update | solve | load |", "|---|---|---|---|---|"]  # fmt: skip
-    for _, r in sc[sc.n > 0].iterrows():
-        lines.append(f"| {r.path} | {r.nmpc} | {_fmt(r.update_ms_mean, '.3f')} | "
-                     f"{_fmt(r.solve_ms_mean, '.3f')} | {_fmt(r.load_ms_mean, '.3f')} |")
-    lines += ["", "update: parameters and warm start (rebuild: also the NL file); solve: the "
-              "solver call (rebuild: also reading the NL file and creating the nlpsol; do-mpc: "
-              "`make_step`); load: reading and checking the solution.", ""]  # fmt: skip
+        if not sub.empty:
+            lines += _timing_table(sub, title)
+    lines += _in_loop_table(df)
+    lines += _split_table(df)
     if extra.get("profile"):
         lines += ["## Persistent path profile", "", extra["profile"], ""]
     if extra.get("targets"):
@@ -206,57 +270,3 @@ def targets(df: pd.DataFrame) -> list[str]:
             out.append(f"persistent {kind} median {r.median_ms:.3f} ms vs do-mpc "
                        f"{d.median_ms:.3f} ms: {'faster' if faster else 'NOT faster'}")
     return out
-
-
-# ------------------------------------------------------------------ figures
-def plot_per_step(steps: pd.DataFrame, path: str) -> None:
-    """Per-step solve time of each path, one panel per NMPC (cf. the paper's Fig. 7)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for ax, kind in zip(axes, ("healthy", "fault"), strict=True):
-        sub = steps[(steps.nmpc == kind) & (steps["round"] == 0)]  # one replay per path
-        for name in PATH_ORDER:
-            s = sub[sub.path == name]
-            if not s.empty:
-                ax.plot(s.t, s.total_ms, ".", ms=3, label=name)
-        ax.axhline(PERIOD_MS, color="k", lw=0.8, ls="--", label="10 ms period")
-        ax.axhline(PAPER_MS[kind], color="r", lw=0.8, ls=":", label="paper mean")
-        ax.set_yscale("log")
-        ax.set_xlabel("t [s]")
-        ax.set_title(f"{kind} NMPC")
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("solve time per step [ms]")
-    axes[1].legend(fontsize=8)
-    fig.tight_layout()
-    atomic_savefig(fig, path, dpi=120)
-    plt.close(fig)
-
-
-def plot_horizon(df: pd.DataFrame, path: str) -> None:
-    """Median (markers) and p95 (bars) solve time against the horizon N."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    sub = df[(df.section == "horizon") & (df.n > 0)]
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for (name, kind), g in sub.groupby(["path", "nmpc"]):
-        g = g.sort_values("horizon")
-        ax.errorbar(g.horizon, g.median_ms, yerr=[0 * g.median_ms, g.p95_ms - g.median_ms],
-                    marker="o" if kind == "healthy" else "s", capsize=3,
-                    ls="-" if name == FLOOR else "--", label=f"{name}, {kind}")  # fmt: skip
-    ax.axhline(PERIOD_MS, color="k", lw=0.8, ls="--")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("horizon N")
-    ax.set_ylabel("solve time per step [ms] (median, bar to p95)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    atomic_savefig(fig, path, dpi=120)
-    plt.close(fig)

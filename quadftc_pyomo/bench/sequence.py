@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .. import allocation as al
+from ..nmpc.solvers import ModelKey
 from ..params import FaultAllocation, QuadParams
 
 KINDS = ("healthy", "fault")
@@ -62,6 +63,11 @@ class Problem:
     def n_c(self) -> int:
         return len(self.eta_ref)
 
+    @property
+    def key(self) -> ModelKey:
+        """The controller's name of the model solved: ``"healthy"`` or the stuck rotor."""
+        return "healthy" if self.rotor == 0 else self.rotor
+
 
 def problems_from_log(log: pd.DataFrame, params: QuadParams) -> list[Problem]:
     """Rebuild the NMPC problems of a closed-loop ``log.csv``.
@@ -101,13 +107,18 @@ def split(problems: list[Problem]) -> dict[str, list[Problem]]:
     return {kind: [p for p in problems if p.kind == kind] for kind in KINDS}
 
 
-def contiguous(prev: Problem | None, cur: Problem) -> bool:
-    """True if ``cur`` directly follows ``prev`` in the same model.
+def previous_key(prev: Problem | None, cur: Problem) -> ModelKey | None:
+    """Model the controller solved at the attitude step before ``cur``, if it is ``prev``'s.
 
-    The controller forgets a warm start when the mode or the stuck rotor
-    changes; the benchmark resets every path at the same places.
+    A sequence holds the steps of one kind (healthy or fault) in time order,
+    so a gap in the step numbers means that the closed loop solved another
+    model in between: the controller's previous model then was not ``cur``'s,
+    which None stands for (it equals no key). Synthetic problems (step -1)
+    never follow one another.
     """
-    return prev is not None and cur.step == prev.step + 1 and cur.rotor == prev.rotor
+    if prev is None or cur.step < 0 or cur.step != prev.step + 1:
+        return None
+    return prev.key
 
 
 def random_problems(

@@ -8,8 +8,8 @@ Public API used by the closed loop:
 
 Modules: :mod:`.model` (Pyomo models), :mod:`.casadi_compile` (Pyomo -> CasADi
 for the ``persistent`` path), :mod:`.solvers` (``persistent`` and ``rebuild``
-solve paths), :mod:`.controller`, :mod:`.diagnose`, :mod:`.timing_bench`.
-See docs/nmpc.md.
+solve paths), :mod:`.controller`, :mod:`.diagnose`. Solve times:
+:mod:`quadftc_pyomo.bench`. See docs/nmpc.md.
 """
 
 from .controller import AttitudeCommand, AttitudeController

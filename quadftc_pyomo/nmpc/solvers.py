@@ -13,7 +13,9 @@
     ``casadi.NlpBuilder.import_nl``. The solution is loaded into the Pyomo Vars.
 
 Both return a :class:`SolveResult`; the status and the feasibility of the
-returned point are checked on every solve (D6 of docs/nmpc.md).
+returned point are checked on every solve (D6 of docs/nmpc.md). Both satisfy
+:class:`NMPCSolver`; :func:`starts_cold` is the one rule for when a solver
+must forget its warm start (used by the controller and the benchmark replay).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import os
 import tempfile
 import time
 from dataclasses import dataclass
+from typing import Literal, Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -38,6 +41,31 @@ FEAS_TOL = 1e-6
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses whose point may be used."""
+
+
+ModelKey = Literal["healthy"] | int
+"""Which NMPC model a step solves: ``"healthy"`` or the stuck rotor number 1..4."""
+
+
+def starts_cold(previous_key: ModelKey | None, key: ModelKey, previous_ok: bool) -> bool:
+    """True if the solve of model ``key`` must start cold (``reset()`` first).
+
+    The warm start of a model is its own solution of the step before, so it is
+    stale when the previous step solved another model (a mode switch or a new
+    stuck rotor), when there was no previous step (``previous_key`` None: first
+    step, or after a reset) and when the previous step failed or fell back to
+    the safe command of D6 (``previous_ok`` False).
+
+    Parameters
+    ----------
+    previous_key : "healthy", int or None
+        Model of the previous attitude step; None if there was none.
+    key : "healthy" or int
+        Model of this step.
+    previous_ok : bool
+        The previous step's solve was accepted (converged and checked feasible).
+    """
+    return previous_key is None or previous_key != key or not previous_ok
 
 
 @dataclass(frozen=True)
@@ -87,6 +115,26 @@ class SolveResult:
     def ok(self) -> bool:
         """Converged and checked feasible to :data:`FEAS_TOL`."""
         return self.converged and self.violation <= FEAS_TOL
+
+
+@runtime_checkable
+class NMPCSolver(Protocol):
+    """What the controller needs from a solve path (:func:`make_solver`).
+
+    ``info`` has at least ``path`` and ``route``; ``solve`` takes the measured
+    angles and rates, the references, T_r [N], u(-1) and Omega_alpha^2 [rpm^2]
+    in the scaled torque units of D3.
+    """
+
+    info: dict
+
+    def reset(self) -> None:
+        """Forget the warm start: the next solve starts from a rollout guess."""
+        ...
+
+    def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
+        """One NMPC step; see :class:`SolveResult`."""
+        ...
 
 
 def ipopt_options(ipopt: IpoptSettings, warm: bool) -> dict:
@@ -417,7 +465,9 @@ class RebuildSolver(_Base):
         return float(worst)
 
 
-def make_solver(path: str, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
+def make_solver(
+    path: str, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings
+) -> NMPCSolver:
     """The solve path ``"persistent"`` or ``"rebuild"`` for ``model``."""
     if path == "persistent":
         return PersistentSolver(params, model, ipopt)

@@ -1,0 +1,1 @@
+"""Helpers for the tests: an attitude-only closed loop, an ``ipopt`` executable stand-in."""

@@ -18,6 +18,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .atomic import atomic_savefig  # noqa: E402
+from .paper import ATTITUDE_PERIOD_S  # noqa: E402
+from .summary import SCHEMA_VERSION  # noqa: E402
 
 COLORS = ("tab:red", "tab:green", "tab:orange", "tab:blue")  # rotors 1-4 (4 blue, as Fig. 3)
 
@@ -126,20 +128,20 @@ def fig_attitude(log, summary, path: Path) -> Path:
     return _save(fig, path)
 
 
-def fig_nmpc_time(log, summary, path: Path, period_ms: float = 10.0) -> Path:
+def fig_nmpc_time(log, summary, path: Path, period_ms: float = 1e3 * ATTITUDE_PERIOD_S) -> Path:
     """Fig. 7: NMPC computing time per step, healthy and under fault."""
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    faulty = log["mode_rotor"] > 0
-    ax.plot(log.loc[~faulty, "t"], log.loc[~faulty, "nmpc_ms"], ".", ms=3, color="tab:red",
+    fault = log["mode_rotor"] > 0
+    ax.plot(log.loc[~fault, "t"], log.loc[~fault, "nmpc_ms"], ".", ms=3, color="tab:red",
             label="healthy NMPC (19)")
-    ax.plot(log.loc[faulty, "t"], log.loc[faulty, "nmpc_ms"], ".", ms=3, color="tab:green",
+    ax.plot(log.loc[fault, "t"], log.loc[fault, "nmpc_ms"], ".", ms=3, color="tab:green",
             label="fault NMPC (28)")
-    for mode, color in (("healthy", "tab:red"), ("faulty", "tab:green")):
+    for mode, color in (("healthy", "tab:red"), ("fault", "tab:green")):
         b = summary["nmpc"][mode]
         if b["n"]:
             ax.axhline(b["mean_ms"], color=color, lw=0.8,
                        label=f"mean {mode}: {b['mean_ms']:.2f} ms")
-    ax.axhline(period_ms, color="k", ls="--", lw=0.8, label="sampling period 10 ms")
+    ax.axhline(period_ms, color="k", ls="--", lw=0.8, label=f"sampling period {period_ms:g} ms")
     ax.set_yscale("log")
     ax.set(xlabel="t [s]", ylabel="time per step [ms]",
            title=f"NMPC computing time ({summary.get('solver_path', '?')} path)")
@@ -175,6 +177,11 @@ def main(argv: list[str] | None = None) -> int:
             summary = json.loads((d / "summary.json").read_text())
         except (OSError, ValueError) as exc:
             print(f"error: {d}: cannot read stored results ({exc})", file=sys.stderr)
+            return 2
+        version = summary.get("schema_version", 1) if isinstance(summary, dict) else None
+        if version != SCHEMA_VERSION:
+            print(f"error: {d / 'summary.json'}: schema_version {version}, this package reads "
+                  f"{SCHEMA_VERSION}; rerun the scenario to rewrite it", file=sys.stderr)
             return 2
         for p in run_figures(log, fdi_log, summary, d):
             print(p)

@@ -16,13 +16,13 @@ from pathlib import Path
 
 import pandas as pd
 
+from .claims import ALPHA_TOL
 from .config import Scenario
+from .paper import ALPHA, ATTITUDE_PERIOD_S, FAULT_TIMES_S, STUCK_ROTOR
 from .simulation import simulate
 
 GYRO_STD = (0.0, 1e-4, 1e-3, 5e-3)  # [rad/s] per sample
-FDI_HZ = (1000.0, 100.0)  # Delta_FDI = 1 ms (the plant step) and 10 ms (the control period)
-ALPHA_TOL = 0.01  # issue 4: estimate within 0.01 of the truth
-TRUE_ALPHA = (0.66, 0.68)  # paper Sec. 4 (alpha_1 is the stuck-at-previous-speed value)
+FDI_HZ = (1000.0, 1.0 / ATTITUDE_PERIOD_S)  # Delta_FDI = 1 ms (the plant step), 10 ms (control)
 COLUMNS = ("gyro_std_rad_s", "fdi_hz", "outcome", "false_alarms", "events", "unisolated",
            "first_delay_s", "first_rotor", "first_alpha", "change_delay_s", "change_alpha",
            "rms_cm")
@@ -83,7 +83,8 @@ def study_markdown(df: pd.DataFrame, scenario: str) -> str:
         f"`{scenario}` with white noise on the measured body rates; do not edit by hand.",
         "`events`: reconfigurations commanded by the FDI (the truth has 2); `unisolated`:",
         "FDI samples over the threshold whose sign pattern matched no rotor (D9);",
-        "delays are from the fault events at 2.5 s and 3.0 s to their first detection.",
+        f"delays are from the fault events at {FAULT_TIMES_S[0]} s and {FAULT_TIMES_S[1]} s "
+        "to their first detection.",
         "",
         "| gyro std [rad/s] | Delta_FDI | outcome | false alarms | events | unisolated "
         "| 1st delay [s] | 1st rotor | 1st alpha | change delay [s] | 2nd alpha | RMS [cm] |",
@@ -100,7 +101,8 @@ def study_markdown(df: pd.DataFrame, scenario: str) -> str:
               "grows as 1/Delta_FDI."]
     for hz, worst in clean_limits(df).items():
         lines.append(f"With Delta_FDI = {1e3 / hz:g} ms the FDI is clean (no false alarm, the "
-                     f"2 true events only, rotor 4, both alphas within {ALPHA_TOL} of the "
+                     f"2 true events only, rotor {STUCK_ROTOR}, both alphas within "
+                     f"{ALPHA_TOL} of the "
                      f"truth) up to a gyro noise of "
                      + (f"{worst:g} rad/s" if worst is not None else "— (never)")
                      + " in this grid.")
@@ -119,10 +121,11 @@ def clean_limits(df: pd.DataFrame) -> dict[float, float | None]:
 
 
 def _clean(r) -> bool:
-    ok = r.outcome == "completed" and r.false_alarms == 0 and r.events == 2 and r.first_rotor == 4
+    ok = (r.outcome == "completed" and r.false_alarms == 0 and r.events == len(FAULT_TIMES_S)
+          and r.first_rotor == STUCK_ROTOR)
     return bool(ok and r.first_alpha is not None and r.change_alpha is not None
-                and abs(r.first_alpha - TRUE_ALPHA[0]) <= ALPHA_TOL
-                and abs(r.change_alpha - TRUE_ALPHA[1]) <= ALPHA_TOL)
+                and abs(r.first_alpha - ALPHA[0]) <= ALPHA_TOL
+                and abs(r.change_alpha - ALPHA[1]) <= ALPHA_TOL)
 
 
 def write_study(sc: Scenario, out: Path) -> pd.DataFrame:

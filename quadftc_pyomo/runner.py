@@ -165,13 +165,13 @@ def run_cli(args) -> int:
     tr = s["tracking"]
     if tr["rms_m"] is not None:
         print(f"  tracking: RMS {100 * tr['rms_m']:.2f} cm, max {100 * tr['max_m']:.2f} cm")
-    for mode in ("healthy", "faulty"):
+    for mode in ("healthy", "fault"):
         b = s["nmpc"][mode]
         if b["n"]:
             print(f"  NMPC {mode}: n = {b['n']}, median {b['median_ms']:.2f} ms, "
                   f"p95 {b['p95_ms']:.2f} ms, max {b['max_ms']:.2f} ms, "
                   f"failures {b['solver_failures']}")
-    failures = sum(s["nmpc"][m]["solver_failures"] or 0 for m in ("healthy", "faulty"))
+    failures = sum(s["nmpc"][m]["solver_failures"] or 0 for m in ("healthy", "fault"))
     if failures:
         print(f"warning: {failures} NMPC solve(s) failed (IPOPT did not converge or returned "
               "an infeasible point); the safe command of docs/nmpc.md (D6) was sent instead. "

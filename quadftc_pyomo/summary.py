@@ -1,4 +1,12 @@
-"""The ``summary.json`` of a run: outcome, detections, tracking, NMPC timing."""
+"""The ``summary.json`` of a run: outcome, detections, tracking, NMPC timing.
+
+Schema versions (``schema_version``, the first key; bumped whenever a key is
+added, removed or renamed):
+
+- 1 (unversioned): the NMPC timing of the fault mode was ``nmpc.faulty``.
+- 2: ``schema_version`` added; ``nmpc.faulty`` renamed ``nmpc.fault``, the mode's
+  name in the controller (issue 8). No other key or value changed.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +14,11 @@ import numpy as np
 import pandas as pd
 
 from .fdi import beta_equivalent, threshold
+from .paper import DETECTION_DELAY_S
 from .params import QuadParams
+
+SCHEMA_VERSION = 2
+"""Version of the keys of ``summary.json`` (history in the module docstring)."""
 
 MS_KEYS = ("mean_ms", "median_ms", "p95_ms", "p99_ms", "max_ms")
 
@@ -36,10 +48,7 @@ def _nmpc_block(log: pd.DataFrame) -> dict:
     return out
 
 
-DETECTION_WINDOW_S = 0.02  # paper Sec. 4: detection "within two sampling time periods"
-
-
-def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float,
+def _match_faults(fault_truth: list[dict], detections: list[dict],
                   fdi_log: pd.DataFrame | None = None,
                   params: QuadParams | None = None) -> list[dict]:
     """Pair each true fault event with the first detection after it.
@@ -64,8 +73,8 @@ def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float,
             abs(last["alpha_estimated"] - f["alpha_true"]) if last else None
         )
         if fdi_log is not None and len(fdi_log) and params is not None:
-            win = fdi_log[(fdi_log["t"] > f["t"]) & (fdi_log["t"] <= f["t"] + DETECTION_WINDOW_S
-                                                     + 1e-9)]
+            win = fdi_log[(fdi_log["t"] > f["t"])
+                          & (fdi_log["t"] <= f["t"] + DETECTION_DELAY_S + 1e-9)]
             peak = float(win["norm_d"].max()) if len(win) else None
             row["max_norm_d_in_window"] = peak
             row["beta_for_window"] = (beta_equivalent(params, peak)
@@ -74,88 +83,119 @@ def _match_faults(fault_truth: list[dict], detections: list[dict], t_end: float,
     return out
 
 
-def summarize(sc, outcome, log, fdi_log, modes, fault_truth, solver_info, wall_s,
-              params: QuadParams) -> dict:
-    """Build the summary dictionary of one run (written as ``summary.json``)."""
-    detections = [
-        {
-            "t": float(e.t_detect),
-            "t_applied": float(e.t_applied),
-            "rotor": int(e.rotor),
-            "alpha_estimated": float(e.alpha_estimated),
-            "case": e.case,
-        }
-        for e in modes.events
-    ]
-    t_end = float(log["t"].iloc[-1]) if len(log) else 0.0
-    first_fault = fault_truth[0]["t"] if fault_truth else np.inf
-    before = fdi_log["t"] < first_fault if len(fdi_log) else None
-    nominal_peak = (float(fdi_log.loc[before, "norm_d"].max())
-                    if before is not None and before.any() else None)
-    false_alarms = [d for d in detections if d["t"] < first_fault]
-
-    if len(log):
-        err = np.linalg.norm(
-            log[["x", "y", "z"]].to_numpy() - log[["x_r", "y_r", "z_r"]].to_numpy(), axis=1
-        )
-        tracking = {
-            "rms_m": float(np.sqrt(np.mean(err**2))),
-            "max_m": float(np.max(err)),
-            "final_m": float(err[-1]),
-        }
-        att_err = log[["phi", "theta"]].to_numpy() - log[["phi_r", "theta_r"]].to_numpy()
-        attitude = {"rms_roll_pitch_deg": float(np.rad2deg(np.sqrt(np.mean(att_err**2))))}
-        faulty = log["mode_rotor"] > 0
-        speeds = log[[f"Omega{j}" for j in range(1, 5)]].to_numpy()
-        refs = log[[f"Omega{j}_r" for j in range(1, 5)]].to_numpy()
-        psi = log["psi"].to_numpy()
-        yaw = {
-            "psi_final_deg": float(np.rad2deg(psi[-1])),
-            "max_abs_psi_healthy_deg": float(np.rad2deg(np.max(np.abs(psi[~faulty]))))
-            if (~faulty).any() else None,
-            "max_abs_psi_fault_deg": float(np.rad2deg(np.max(np.abs(psi[faulty]))))
-            if faulty.any() else None,
-            "max_abs_rate_rad_s": float(np.max(np.abs(log["wz"].to_numpy()))),
-        }
-        rotor = {
-            "min_rpm": float(speeds.min()),
-            "max_rpm": float(speeds.max()),
-            "ref_min_rpm": float(refs.min()),
-            "ref_max_rpm": float(refs.max()),
-            "refs_within_bounds": bool(refs.min() >= 0.0 and refs.max() <= params.Omega_max),
-        }
-        nmpc = {"healthy": _nmpc_block(log[~faulty]), "faulty": _nmpc_block(log[faulty])}
-    else:
-        tracking = {"rms_m": None, "max_m": None, "final_m": None}
-        attitude, yaw, rotor = {}, {}, {}
-        empty = log.iloc[0:0]
-        nmpc = {"healthy": _nmpc_block(empty), "faulty": _nmpc_block(empty)}
-
+def _detection(event) -> dict:
+    """One :class:`~quadftc_pyomo.fdi.DetectionEvent` as a JSON row."""
     return {
+        "t": float(event.t_detect),
+        "t_applied": float(event.t_applied),
+        "rotor": int(event.rotor),
+        "alpha_estimated": float(event.alpha_estimated),
+        "case": event.case,
+    }
+
+
+def _fdi_block(sc, fdi_log: pd.DataFrame, first_fault: float, params: QuadParams) -> dict:
+    """Threshold gamma of the run and the largest residual before the first fault."""
+    before = fdi_log["t"] < first_fault if len(fdi_log) else None
+    peak = (float(fdi_log.loc[before, "norm_d"].max())
+            if before is not None and before.any() else None)
+    return {
+        "beta": sc.fdi.beta,
+        "gamma_rpm2": threshold(params, sc.fdi.beta),  # (42)
+        "enabled": sc.fdi.enabled,
+        "max_norm_d_before_fault": peak,
+        "beta_before_fault": beta_equivalent(params, peak) if peak is not None else None,
+    }
+
+
+def _tracking(log: pd.DataFrame) -> dict:
+    """RMS, largest and final position error [m]."""
+    if not len(log):
+        return {"rms_m": None, "max_m": None, "final_m": None}
+    err = np.linalg.norm(
+        log[["x", "y", "z"]].to_numpy() - log[["x_r", "y_r", "z_r"]].to_numpy(), axis=1
+    )
+    return {
+        "rms_m": float(np.sqrt(np.mean(err**2))),
+        "max_m": float(np.max(err)),
+        "final_m": float(err[-1]),
+    }
+
+
+def _attitude(log: pd.DataFrame) -> dict:
+    """RMS roll and pitch error [deg]."""
+    if not len(log):
+        return {}
+    att_err = log[["phi", "theta"]].to_numpy() - log[["phi_r", "theta_r"]].to_numpy()
+    return {"rms_roll_pitch_deg": float(np.rad2deg(np.sqrt(np.mean(att_err**2))))}
+
+
+def _max_abs_deg(rad: np.ndarray) -> float | None:
+    return float(np.rad2deg(np.max(np.abs(rad)))) if rad.size else None
+
+
+def _yaw(log: pd.DataFrame, fault: pd.Series) -> dict:
+    """Largest yaw angle healthy and under fault (where it is given up), largest yaw rate."""
+    if not len(log):
+        return {}
+    psi = log["psi"].to_numpy()
+    return {
+        "psi_final_deg": float(np.rad2deg(psi[-1])),
+        "max_abs_psi_healthy_deg": _max_abs_deg(psi[~fault]),
+        "max_abs_psi_fault_deg": _max_abs_deg(psi[fault]),
+        "max_abs_rate_rad_s": float(np.max(np.abs(log["wz"].to_numpy()))),
+    }
+
+
+def _rotor_speeds(log: pd.DataFrame, params: QuadParams) -> dict:
+    """Range of the rotor speeds and of their references, and whether within [0, Omega_max]."""
+    if not len(log):
+        return {}
+    speeds = log[[f"Omega{j}" for j in range(1, 5)]].to_numpy()
+    refs = log[[f"Omega{j}_r" for j in range(1, 5)]].to_numpy()
+    return {
+        "min_rpm": float(speeds.min()),
+        "max_rpm": float(speeds.max()),
+        "ref_min_rpm": float(refs.min()),
+        "ref_max_rpm": float(refs.max()),
+        "refs_within_bounds": bool(refs.min() >= 0.0 and refs.max() <= params.Omega_max),
+    }
+
+
+def summarize(result) -> dict:
+    """Build the summary dictionary of one run (written as ``summary.json``).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run (:class:`quadftc_pyomo.simulation.SimulationResult`).
+    """
+    sc, outcome, log, fdi_log = result.scenario, result.outcome, result.log, result.fdi_log
+    fault_truth, solver_info, wall_s = result.fault_truth, result.solver_info, result.wall_s
+    params: QuadParams = result.params
+    events, unisolated = result.events, result.unisolated
+    detections = [_detection(e) for e in events]
+    first_fault = fault_truth[0]["t"] if fault_truth else np.inf
+    fault = (log["mode_rotor"] > 0).to_numpy()  # control steps run by the fault NMPC
+    return {
+        "schema_version": SCHEMA_VERSION,
         "scenario": sc.name,
         "outcome": outcome.value,
         "outcome_message": outcome.message,
-        "t_end_s": t_end,
+        "t_end_s": float(log["t"].iloc[-1]) if len(log) else 0.0,
         "duration_s": sc.duration,
         "solver_path": sc.controller.solver,
         "omega_max_rpm": params.Omega_max,
         "detections": detections,
-        "faults": _match_faults(fault_truth, detections, t_end, fdi_log, params),
-        "false_alarms": len(false_alarms),
-        "unisolated": int(modes.unisolated),
-        "fdi": {
-            "beta": sc.fdi.beta,
-            "gamma_rpm2": threshold(params, sc.fdi.beta),  # (42)
-            "enabled": sc.fdi.enabled,
-            "max_norm_d_before_fault": nominal_peak,
-            "beta_before_fault": (beta_equivalent(params, nominal_peak)
-                                  if nominal_peak is not None else None),
-        },
-        "tracking": tracking,
-        "attitude": attitude,
-        "yaw": yaw,
-        "rotor_speeds": rotor,
-        "nmpc": nmpc,
+        "faults": _match_faults(fault_truth, detections, fdi_log, params),
+        "false_alarms": len([d for d in detections if d["t"] < first_fault]),
+        "unisolated": int(unisolated),
+        "fdi": _fdi_block(sc, fdi_log, first_fault, params),
+        "tracking": _tracking(log),
+        "attitude": _attitude(log),
+        "yaw": _yaw(log, fault),
+        "rotor_speeds": _rotor_speeds(log, params),
+        "nmpc": {"healthy": _nmpc_block(log[~fault]), "fault": _nmpc_block(log[fault])},
         "solver": solver_info,
         "wall_s": float(wall_s),
     }

@@ -59,7 +59,7 @@ def test_run_writes_every_output_file(tmp_path):
     for key in ("detections", "tracking", "nmpc", "wall_s"):
         assert key in summary
     assert set(summary["tracking"]) >= {"rms_m", "max_m"}
-    for mode in ("healthy", "faulty"):
+    for mode in ("healthy", "fault"):
         assert set(summary["nmpc"][mode]) >= {
             "n", "mean_ms", "median_ms", "p95_ms", "max_ms", "solver_failures"}
     assert summary["nmpc"]["healthy"]["n"] == 30

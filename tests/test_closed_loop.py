@@ -47,7 +47,7 @@ def test_stuck_rotor_is_detected_isolated_and_estimated():
     assert abs(f["alpha_estimated"] - 0.62) < 0.01
     assert res.summary["false_alarms"] == 0
     # after reconfiguration the fault NMPC runs and the yaw is given up
-    assert res.summary["nmpc"]["faulty"]["n"] > 0
+    assert res.summary["nmpc"]["fault"]["n"] > 0
     assert np.all(res.log.loc[res.log["t"] > 0.6, "mode_rotor"] == 2)
 
 

@@ -8,21 +8,18 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from quadftc_pyomo.claims import CLAIM_FIELDS, claims_csv, paper_claims
 from quadftc_pyomo.noise_study import clean_limits
-from quadftc_pyomo.reproduce import (
-    CLAIM_FIELDS,
-    claims_csv,
-    paper_claims,
-    with_attitude_rate_inversion,
-)
+from quadftc_pyomo.reproduce import with_attitude_rate_inversion
 from quadftc_pyomo.runner import run
 from quadftc_pyomo.scenario import load_scenario
+from quadftc_pyomo.summary import SCHEMA_VERSION
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "results"
 SCENARIOS = {p.stem: load_scenario(p) for p in sorted((ROOT / "scenarios").glob("*.yaml"))}
 OTHERS = sorted(n for n in SCENARIOS if n != "alpha_change")
-FAULTY = sorted(n for n, sc in SCENARIOS.items() if sc.faults)
+WITH_FAULT = sorted(n for n, sc in SCENARIOS.items() if sc.faults)
 
 
 def _rows(text: str) -> list[dict]:
@@ -55,13 +52,23 @@ def test_claims_table_has_its_columns_and_every_claim():
     assert all(r["holds"] in ("yes", "no", "n/a") for r in rows)
 
 
+def test_committed_summaries_carry_this_schema_version_first():
+    paths = sorted(RESULTS.glob("*/summary.json"))
+    assert paths, "no results/*/summary.json: run `make reproduce` and commit results/"
+    for path in paths:
+        summary = json.loads(path.read_text())
+        assert next(iter(summary)) == "schema_version", path
+        assert summary["schema_version"] == SCHEMA_VERSION, path
+        assert set(summary["nmpc"]) == {"healthy", "fault"}, path
+
+
 def test_committed_claims_follow_from_committed_summaries():
     rebuild = RESULTS / "alpha_change_rebuild" / "summary.json"
     rows = paper_claims(
         _summary("alpha_change"),
         json.loads(rebuild.read_text()) if rebuild.exists() else None,
         {name: _summary(name) for name in OTHERS},
-        {name: _summary(f"{name}_d14") for name in FAULTY},
+        {name: _summary(f"{name}_d14") for name in WITH_FAULT},
         clean_limits(pd.read_csv(RESULTS / "noise_study.csv")),
     )
     assert _rows(claims_csv(rows)) == _committed()
@@ -73,6 +80,6 @@ def test_fresh_runs_reproduce_the_committed_claims(tmp_path):
     main = run(SCENARIOS["alpha_change"], solver="persistent").summary
     others = {n: run(SCENARIOS[n], solver="persistent").summary for n in OTHERS}
     improved = {n: run(with_attitude_rate_inversion(SCENARIOS[n]), solver="persistent").summary
-                for n in FAULTY}
+                for n in WITH_FAULT}
     fresh = _non_timing(_rows(claims_csv(paper_claims(main, None, others, improved))))
     assert fresh == _non_timing(_committed())

@@ -47,8 +47,36 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 
 def atomic_write_json(path: str | os.PathLike, data: dict) -> Path:
-    """Write ``data`` as indented JSON (numpy scalars and arrays allowed)."""
-    return atomic_write_text(path, json.dumps(data, indent=2, default=_json_default) + "\n")
+    """Write ``data`` as indented strict JSON (numpy scalars and arrays allowed).
+
+    Strict: a NaN or infinity raises ``ValueError`` instead of writing a file
+    that strict parsers refuse; pass the data through :func:`finite_json` first.
+    """
+    text = json.dumps(data, indent=2, default=_json_default, allow_nan=False)
+    return atomic_write_text(path, text + "\n")
+
+
+def finite_json(data, where: str = "", undefined: dict | None = None):
+    """A copy of ``data`` with every non-finite float replaced by None.
+
+    Returns ``(clean, undefined)``: ``undefined`` maps the dotted key of each
+    replaced value to the reason (``"not finite (nan)"``).
+    """
+    import math
+
+    import numpy as np
+
+    undefined = {} if undefined is None else undefined
+    if isinstance(data, dict):
+        return {k: finite_json(v, f"{where}.{k}" if where else str(k), undefined)[0]
+                for k, v in data.items()}, undefined
+    if isinstance(data, list | tuple | np.ndarray):
+        return [finite_json(v, f"{where}[{i}]", undefined)[0]
+                for i, v in enumerate(data)], undefined
+    if isinstance(data, float | np.floating) and not math.isfinite(float(data)):
+        undefined[where] = f"not finite ({float(data)})"
+        return None, undefined
+    return data, undefined
 
 
 def atomic_savefig(fig, path: str | os.PathLike, **kwargs) -> Path:

@@ -11,14 +11,18 @@ import argparse
 import sys
 
 from .errors import UserError
+from .stops import EXIT_CODES as STOP_EXIT_CODES
+from .stops import StopRequested
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
+    from .schema import printable
 
     for path in args.files:
         sc = load_scenario(path)
-        print(f"{path}: ok ({sc.name}, {sc.duration:g} s, {len(sc.faults)} fault event(s))")
+        print(f"{printable(path)}: ok ({sc.name}, {sc.duration:g} s, "
+              f"{len(sc.faults)} fault event(s))")
     return 0
 
 
@@ -64,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, help="override the run length [s]")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true",
+                   help="let a run that does not complete replace a completed run in --out")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("diagnose", help="IDAES structural diagnostics of both NMPC models")
@@ -84,11 +90,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        from .schema import printable
+
+        print(f"error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever it names
         return exc.exit_code
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, StopRequested) as exc:  # a stop outside a run's loop
         print("interrupted", file=sys.stderr)
-        return 130
+        return STOP_EXIT_CODES.get(getattr(exc, "signum", None), 130)
 
 
 if __name__ == "__main__":  # pragma: no cover

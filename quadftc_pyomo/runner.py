@@ -1,14 +1,17 @@
 """Run a scenario and write its results: ``python -m quadftc_pyomo run``.
 
-Output folder (default ``results/<scenario name>/``):
+Output folder (default ``results/<scenario name>/``, rules in docs/outputs.md):
 
 * ``log.csv`` one row per attitude step, ``fdi.csv`` one row per FDI sample;
-* ``summary.json`` (outcome, detections, tracking, NMPC timing), written last;
+* ``summary.json`` (outcome, detections, tracking, NMPC timing), strict JSON;
 * ``config.yaml`` the resolved scenario, ``manifest.json`` versions and git revision;
-* the run's figures (PNG).
+* ``error.txt`` the traceback, for a run that an error stopped;
+* the run's figures (PNG), written after the data files.
 
-Every file is written to a temporary name and renamed into place, so an
-interrupted run never leaves a truncated file that looks complete.
+The folder is checked and locked before the simulation, written as a
+staging folder and moved into place whole (:mod:`quadftc_pyomo.run_folder`);
+SIGINT and SIGTERM end the run at the next step and the partial results are
+written, marked ``interrupted`` (:mod:`quadftc_pyomo.stops`).
 """
 
 from __future__ import annotations
@@ -19,10 +22,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .atomic import atomic_write_json, atomic_write_text
+from .atomic import atomic_write_json, atomic_write_text, finite_json
 from .config import Scenario
 from .errors import UserError
-from .simulation import Outcome, SimulationResult, simulate
+from .outcome import Outcome, exit_code
+from .run_folder import RunFolder, estimate_bytes, is_disk_full
+from .simulation import SimulationResult, simulate
+from .stops import StopGuard
 
 
 def _git_revision() -> str | None:
@@ -66,27 +72,74 @@ def manifest(result: SimulationResult) -> dict:
     }
 
 
-def write_results(result: SimulationResult, out: Path, figures: bool = True) -> list[Path]:
-    """Write every output file of a run into ``out``; returns the paths written."""
+class WriteError(UserError):
+    """The results could not be written (disk full, folder removed): exit code 5."""
+
+    exit_code = 5
+
+
+def strict_summary(result: SimulationResult) -> dict:
+    """``result.summary`` as strict JSON: non-finite figures become null, with the reason."""
+    clean, undefined = finite_json(result.summary)
+    if undefined:
+        clean["undefined"] = undefined
+    if result.detail:
+        clean["outcome_detail"] = result.detail
+    return clean
+
+
+def write_data(result: SimulationResult, out: Path) -> list[Path]:
+    """The data files of a run (no figures) into the existing folder ``out``."""
     from .scenario import dump_scenario
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
+    files = []
     for name, frame in (("log.csv", result.log), ("fdi.csv", result.fdi_log)):
-        atomic_write_text(out / name, frame.to_csv(index=False, float_format="%.9g"))
-        written.append(out / name)
+        files.append(atomic_write_text(out / name, frame.to_csv(index=False, float_format="%.9g")))
     dump_scenario(result.scenario, out / "config.yaml")
-    written.append(out / "config.yaml")
-    atomic_write_json(out / "manifest.json", manifest(result))
-    written.append(out / "manifest.json")
-    if figures and len(result.log):
+    files.append(out / "config.yaml")
+    files.append(atomic_write_json(out / "manifest.json", finite_json(manifest(result))[0]))
+    if result.error_traceback:
+        files.append(atomic_write_text(out / "error.txt", result.error_traceback))
+    files.append(atomic_write_json(out / "summary.json", strict_summary(result)))
+    return files
+
+
+def write_figures(result: SimulationResult, out: Path) -> tuple[list[Path], list[str]]:
+    """The run's figures; a figure that fails is a warning, never a lost run."""
+    if not len(result.log):
+        return [], []
+    try:
         from .figures import run_figures
 
-        written += run_figures(result.log, result.fdi_log, result.summary, out)
-    atomic_write_json(out / "summary.json", result.summary)  # last: marks a whole run
-    written.append(out / "summary.json")
-    return written
+        return run_figures(result.log, result.fdi_log, result.summary, out), []
+    except Exception as exc:  # optional output: report and keep the data files
+        return [], [f"figures not written: {type(exc).__name__}: {exc}"]
+
+
+def write_results(result: SimulationResult, out: Path, figures: bool = True) -> list[Path]:
+    """Write every output file of a run into the folder ``out`` (created if missing).
+
+    For a folder that is checked, locked and replaced whole, use :func:`run` with ``out``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = write_data(result, out)
+    if figures:
+        more, warnings = write_figures(result, out)
+        files += more
+        result.warnings.extend(warnings)
+    return files
+
+
+def _stage(result: SimulationResult, folder: RunFolder, figures: bool) -> Path:
+    """Write into the staging folder and move it into place; returns the final folder."""
+    try:
+        write_results(result, folder.staging, figures)
+        return folder.commit(result.outcome.value)
+    except OSError as exc:
+        full = " (disk full)" if is_disk_full(exc) else ""
+        raise WriteError(f"could not write the results{full}: {exc.strerror or exc}; what was "
+                         f"written is in {folder.staging}") from None  # fmt: skip
 
 
 # ------------------------------------------------------------------ entry points
@@ -98,6 +151,7 @@ def run(
     duration: float | None = None,
     figures: bool = True,
     progress: bool = False,
+    force: bool = False,
 ) -> SimulationResult:
     """Run a scenario from Python and, if ``out`` is given, write its results.
 
@@ -106,7 +160,8 @@ def run(
     scenario : path or Scenario
         A scenario YAML file or an already loaded :class:`Scenario`.
     out : path, optional
-        Output folder; nothing is written when omitted.
+        Output folder; nothing is written when omitted. Checked and locked
+        before the simulation (:class:`~quadftc_pyomo.run_folder.RunFolder`).
     solver : {"persistent", "rebuild"}, optional
         NMPC solve path; default the scenario's.
     duration : float, optional
@@ -115,18 +170,48 @@ def run(
         Write the PNG figures too.
     progress : bool
         Show a progress bar on the terminal.
+    force : bool
+        Let a run that did not complete replace a completed run in ``out``.
 
     Returns
     -------
     SimulationResult
         ``result.log`` (pandas DataFrame, one row per control step),
-        ``result.summary`` (dict, as ``summary.json``), ``result.outcome``.
+        ``result.summary`` (dict, as ``summary.json``), ``result.outcome``,
+        ``result.folder`` (where the results went, or None).
+
+    Raises
+    ------
+    UserError
+        Bad scenario, duration or output folder (before simulating), or results
+        that could not be written (:class:`WriteError`).
     """
     from .scenario import MAX_DURATION, load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if duration is not None and not 0 < duration <= MAX_DURATION:
         raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
+    folder = None
+    if out is not None:
+        length = sc.duration if duration is None else duration
+        need = estimate_bytes(length, sc.rates.attitude_hz, sc.rates.fdi_hz)
+        folder = RunFolder(out, need, force=force)
+    try:
+        with StopGuard():  # handlers stay installed while writing: signals are only noted
+            result = _simulate(sc, solver, duration, progress)
+            if folder is not None:
+                result.folder = _stage(result, folder, figures)
+    except BaseException:
+        if folder is not None and folder.staging.exists() and not any(folder.staging.iterdir()):
+            folder.discard()  # nothing was written: leave no empty staging folder behind
+        raise
+    finally:
+        if folder is not None:
+            folder.release()
+    return result
+
+
+def _simulate(sc: Scenario, solver, duration, progress: bool) -> SimulationResult:
     bar = None
     callback = None
     if progress:
@@ -139,26 +224,17 @@ def run(
             bar.update(int(1000 * frac) - bar.n)  # tqdm throttles the redraws itself
 
     try:
-        result = simulate(sc, solver=solver, duration=duration, progress=callback)
+        return simulate(sc, solver=solver, duration=duration, progress=callback)
     finally:
         if bar is not None:
             bar.close()
-    if out is not None:
-        write_results(result, Path(out), figures=figures)
-    return result
 
 
-def run_cli(args) -> int:
-    """``python -m quadftc_pyomo run SCENARIO [--out DIR] [--solver ...]``."""
-    from .scenario import load_scenario
-
-    sc = load_scenario(args.scenario)
-    out = Path(args.out) if args.out else Path("results") / sc.name
-    show = not args.quiet and sys.stderr.isatty()
-    result = run(sc, out, solver=args.solver, duration=args.duration,
-                 figures=not args.no_figures, progress=show)
+def _report(result: SimulationResult) -> None:
+    """The run's one-screen report on stdout, warnings on stderr."""
     s = result.summary
-    print(f"{sc.name}: {s['outcome']} at t = {s['t_end_s']:.2f} s; results in {out}/")
+    print(f"{s['scenario']}: {s['outcome']} at t = {s['t_end_s']:.2f} s; "
+          f"results in {result.folder}/")
     for d in s["detections"]:
         print(f"  detection t = {d['t']:.3f} s: rotor {d['rotor']}, "
               f"alpha = {d['alpha_estimated']:.4f} ({d['case']})")
@@ -176,8 +252,24 @@ def run_cli(args) -> int:
         print(f"warning: {failures} NMPC solve(s) failed (IPOPT did not converge or returned "
               "an infeasible point); the safe command of docs/nmpc.md (D6) was sent instead. "
               "Column nmpc_fallback of log.csv marks those steps.", file=sys.stderr)
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+
+
+def run_cli(args) -> int:
+    """``python -m quadftc_pyomo run SCENARIO [--out DIR] [--solver ...] [--force]``."""
+    from .scenario import load_scenario
+
+    sc = load_scenario(args.scenario)
+    out = Path("results") / sc.name if args.out is None else args.out
+    show = not args.quiet and sys.stderr.isatty()
+    result = run(sc, out, solver=args.solver, duration=args.duration,
+                 figures=not args.no_figures, progress=show,
+                 force=bool(getattr(args, "force", False)))  # fmt: skip
+    _report(result)
     if result.outcome is not Outcome.COMPLETED:
-        print(f"error: {result.outcome.message}; the partial results were written to {out}/",
-              file=sys.stderr)
-        return 1 if result.outcome is Outcome.DIVERGED else 130
-    return 0
+        why = f" ({result.detail})" if result.detail else ""
+        kind = "interrupted" if result.outcome is Outcome.INTERRUPTED else "error"
+        print(f"{kind}: {result.outcome.message}{why}; its results were written to "
+              f"{result.folder}/", file=sys.stderr)  # fmt: skip
+    return exit_code(result.outcome, result.stop_signal)

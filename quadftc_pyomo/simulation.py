@@ -14,24 +14,31 @@ slower signal is held constant between its updates (zero-order hold, D12):
 
 from __future__ import annotations
 
+import logging
 import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from . import state as S
+from . import stops
 from .config import HOLD, FaultEvent, Scenario
 from .ftc import ControlOutput, FaultTolerantController
 from .logs import FDI_COLUMNS, LOG_COLUMNS, control_row, fdi_row
 from .modes import DetectionEvent
-from .outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check
+from .outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check, grade
 from .params import QuadParams
 from .plant import Plant
 from .sensors import Sensor
+from .stops import StopGuard, StopRequested
 from .trajectory import make_trajectory
+
+log = logging.getLogger(__name__)
 
 __all__ = ["ClosedLoop", "SimulationResult", "simulate", "Outcome", "LOG_COLUMNS",
            "FDI_COLUMNS", "MAX_TILT", "MAX_POS_ERROR"]  # fmt: skip
@@ -62,6 +69,16 @@ class SimulationResult:
         Wall time of the loop [s].
     params : QuadParams
         The vehicle simulated.
+    detail : str
+        Why the run is degraded, interrupted or failed ("" when completed).
+    stop_signal : int or None
+        The signal that interrupted the run.
+    error_traceback : str
+        The traceback of the error that stopped the run (outcome ``error``).
+    folder : Path or None
+        Where :func:`quadftc_pyomo.runner.run` wrote the results.
+    warnings : list of str
+        Problems that did not stop the run (e.g. a figure that could not be written).
     """
 
     scenario: Scenario
@@ -74,6 +91,11 @@ class SimulationResult:
     solver_info: dict = field(default_factory=dict)
     wall_s: float = 0.0
     params: QuadParams = field(default_factory=QuadParams)
+    detail: str = ""
+    stop_signal: int | None = None
+    error_traceback: str = ""
+    folder: Path | None = None
+    warnings: list[str] = field(default_factory=list)
 
     @cached_property
     def summary(self) -> dict:
@@ -116,19 +138,36 @@ class ClosedLoop:
         self._actual = self.plant.speeds  # rotor speeds over the last plant step
 
     def run(self) -> SimulationResult:
-        """Step to the end, a divergence or Ctrl-C; the log so far is kept in every case."""
-        outcome = Outcome.COMPLETED
+        """Step to the end, a divergence, a stop signal or an error; the log so far is kept."""
+        outcome, extra = Outcome.COMPLETED, {}
         wall0 = time.perf_counter()
-        try:
-            for n in range(self.n_steps):
-                stop = self.step(n)
-                if stop is not None:
-                    outcome = stop
-                    break
-            self.close()
-        except KeyboardInterrupt:
-            outcome = Outcome.INTERRUPTED
-        return self.result(outcome, time.perf_counter() - wall0)
+        with StopGuard():
+            try:
+                stops.arm()
+                for n in range(self.n_steps):
+                    stop = self.step(n)
+                    if stop is not None:
+                        outcome = stop
+                        break
+                self.close()
+                stops.disarm()  # from here on a signal cannot cut the results short
+            except (StopRequested, KeyboardInterrupt) as exc:
+                stops.disarm()
+                signum = getattr(exc, "signum", 2)
+                outcome = Outcome.INTERRUPTED
+                extra = {"stop_signal": signum, "detail": f"stopped by signal {signum} at "
+                         f"t = {self.controller.steps * self.dt:.3f} s"}  # fmt: skip
+            except Exception as exc:  # nothing computed so far is lost
+                stops.disarm()
+                log.debug("run stopped by an error", exc_info=True)
+                outcome = Outcome.ERROR
+                extra = {"detail": f"{type(exc).__name__}: {exc}",
+                         "error_traceback": traceback.format_exc()}  # fmt: skip
+        res = self.result(outcome, time.perf_counter() - wall0, **extra)
+        if outcome is Outcome.COMPLETED:
+            res.outcome, res.detail = grade(res.log["nmpc_fallback"].to_numpy(bool),
+                                            res.fdi_log["norm_d"].to_numpy(float))
+        return res
 
     def step(self, n: int) -> Outcome | None:
         """Plant period ``n``: faults, sensor, controller, log, plant, exit check."""
@@ -169,8 +208,8 @@ class ClosedLoop:
             if out is not None:
                 self.fdi_rows.append(fdi_row(out, self._actual, self.params))
 
-    def result(self, outcome: Outcome, wall_s: float) -> SimulationResult:
-        """The run so far as a :class:`SimulationResult`."""
+    def result(self, outcome: Outcome, wall_s: float, **extra) -> SimulationResult:
+        """The run so far as a :class:`SimulationResult` (``extra``: its other fields)."""
         ctrl = self.controller
         return SimulationResult(
             scenario=self.scenario, outcome=outcome,
@@ -178,7 +217,7 @@ class ClosedLoop:
             fdi_log=pd.DataFrame(self.fdi_rows, columns=FDI_COLUMNS),
             events=list(ctrl.events), unisolated=int(ctrl.modes.unisolated),
             fault_truth=list(self.fault_truth), solver_info=dict(ctrl.attitude.solver_info),
-            wall_s=float(wall_s), params=self.params,
+            wall_s=float(wall_s), params=self.params, **extra,
         )  # fmt: skip
 
 

@@ -77,7 +77,10 @@ def test_failing_solver_is_survived_and_counted():
     sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
     ctrl = replace(sc.controller, ipopt=replace(sc.controller.ipopt, max_iter=1))
     res = simulate(replace(sc, controller=ctrl), duration=0.3)
-    assert res.outcome in (Outcome.COMPLETED, Outcome.DIVERGED)
+    # every step fell back: the run reached its end but is not a run of the NMPC
+    assert res.outcome is Outcome.DEGRADED
+    assert "NMPC fell back on 100.0 % of the steps" in res.detail
+    assert res.summary["outcome"] == "degraded"
     assert len(res.log) > 0
     assert res.summary["nmpc"]["healthy"]["solver_failures"] == len(res.log)
     assert res.log["nmpc_fallback"].all() and not res.log["nmpc_ok"].any()

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import allocation as al
+from .. import stops
 from ..config import ControllerSettings
 from ..modes import Mode
 from ..params import FaultAllocation, QuadParams
@@ -237,8 +238,10 @@ class AttitudeController:
         try:
             res = solver.solve(eta, omega, ref, float(T_r), u_prev, Oa)
         except Exception as exc:  # D6: a solver error must not stop the run
+            stops.check()  # ... but a stop signal that cut the solve short must
             solver.reset()
             return None, time.perf_counter(), f"solver error: {type(exc).__name__}: {exc}"
+        stops.check()  # a signal inside IPOPT ends its solve early: a stop, not a failure
         status = res.status
         if res.converged and not res.ok:
             status += f"; point rejected, constraint violation {res.violation:.2e} > {FEAS_TOL}"

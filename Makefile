@@ -6,13 +6,14 @@ STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 PYTEST_ARGS ?=
 
-.PHONY: all venv test test-all lint reproduce figures claims timings diagnose validate clean help
+.PHONY: all venv test test-all lint reproduce figures claims timings diagnose validate docs clean help
 
 help:
 	@echo "make reproduce  - run the paper's scenario and regenerate results/ (figures, claims.md)"
 	@echo "make test       - fast test suite (creates .venv and installs the package)"
 	@echo "make test-all   - all tests, including the slow closed-loop ones"
 	@echo "make lint       - ruff"
+	@echo "make docs       - regenerate the generated tables of docs/"
 	@echo "make timings    - solver-timing benchmark (results/timings.md)"
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
 
@@ -35,6 +36,9 @@ lint: $(STAMP)
 
 validate: $(STAMP)
 	$(PY) -m quadftc_pyomo validate scenarios/*.yaml
+
+docs: $(STAMP)
+	$(PY) -m quadftc_pyomo.scenario_doc
 
 diagnose: $(STAMP)
 	$(PY) -m quadftc_pyomo diagnose

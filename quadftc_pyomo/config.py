@@ -1,31 +1,86 @@
-"""Configuration dataclasses shared by all blocks.
+"""Configuration dataclasses shared by all blocks, and the scenario schema they declare.
 
 A scenario YAML file (see :mod:`quadftc_pyomo.scenario` and docs/scenario.md)
 loads into :class:`Scenario`; every block takes only the part it needs.
 Defaults are the paper's values (Table 2, Sec. 4) or, where the paper is
 silent, the documented choices of docs/decisions.md.
+
+Each YAML key is declared once, in its field's metadata (``key(...)``): type,
+allowed range, sanity bound, unit, doc and source of the default. Validation,
+``config.yaml`` and the key tables of docs/scenario.md are derived from it
+(:mod:`quadftc_pyomo.schema`); the real special cases are explicit below:
+axis-keyed weights and gains, ``eps_max`` given in degrees, the hover check of
+``T_max_ratio``, the rates' integer multiples, ``hold`` and the fault order.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-import numpy as np
+from .schema import (
+    Also,
+    Bound,
+    Choice,
+    Flag,
+    Integer,
+    Items,
+    Key,
+    Number,
+    OrWord,
+    PerAxis,
+    Ref,
+    Section,
+    Text,
+    Variant,
+    Vector,
+    derived,
+    key,
+)
 
 SolverPath = Literal["persistent", "rebuild"]
+TrajectoryKind = Literal["paper", "hover"]
+InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
 HOLD = "hold"
 """Fault value meaning: stuck at the rotor's actual speed at fault time."""
+
+HEALTHY_AXES = ("phi", "theta", "psi")  # (19): roll, pitch, yaw controlled
+FAULT_AXES = ("phi", "theta")  # (28): yaw uncontrolled under fault
+POSITION_AXES = ("x", "y", "z")
+MAX_DURATION = 600.0  # [s] longest run accepted: flights of minutes (docs/scenario.md, Bounds)
+
+# Sanity bounds inside each key's domain, each far beyond any use here (docs/scenario.md, Bounds)
+RATE_BOUND = Bound(1e-3, 1e6, "sanity bound: 1 us steps; a run's cost is bounded too")
+WEIGHT_BOUND = Bound(None, 1e6, "sanity bound: weights act on scaled variables of order 1")
+GAIN_BOUND = Bound(None, 1e6, "sanity bound: poles of 1000 rad/s and beyond")
+NOISE_BOUND = Bound(None, 10.0, "sanity bound: 570 deg/s per sample")
+
+
+def _degrees(rad: float) -> float:
+    """rad -> deg, rounded to 12 digits when that reads back to the same rad (30, not 30.000..4)."""
+    deg = math.degrees(rad)
+    short = float(f"{deg:.12g}")
+    return short if math.radians(short) == rad else deg
 
 
 @dataclass(frozen=True)
 class Rates:
     """Sampling rates [Hz] of the multi-rate loop (paper Sec. 4; plant and FDI not given)."""
 
-    plant_hz: float = 1000.0  # RK4 integration rate, docs/decisions.md
-    attitude_hz: float = 100.0  # paper Sec. 4: attitude NMPC at 100 Hz
-    position_hz: float = 10.0  # paper Sec. 4: FL position controller at 10 Hz
-    fdi_hz: float = 1000.0  # Delta_FDI of (32); default: the plant step
+    plant_hz: float = field(default=1000.0, metadata=key(  # RK4 integration rate
+        Number(0.0, lo_open=True, unit="Hz", bound=RATE_BOUND), unit="Hz",
+        doc="plant RK4 step", source="docs/decisions.md (paper: not given)"))
+    attitude_hz: float = field(default=100.0, metadata=key(
+        Number(0.0, lo_open=True, unit="Hz", bound=RATE_BOUND), unit="Hz",
+        doc="attitude NMPC rate", source="paper Sec. 4: 100 Hz"))
+    position_hz: float = field(default=10.0, metadata=key(
+        Number(0.0, lo_open=True, unit="Hz", bound=RATE_BOUND), unit="Hz",
+        doc="FL position controller rate", source="paper Sec. 4: 10 Hz"))
+    fdi_hz: float = field(default=1000.0, metadata=key(  # Delta_FDI of (32)
+        Number(0.0, lo_open=True, unit="Hz", bound=RATE_BOUND), unit="Hz",
+        doc="1 / Delta_FDI of (32); may be faster than the control period",
+        source="the plant step (paper: not given)"))
 
     @property
     def dt_plant(self) -> float:
@@ -44,6 +99,26 @@ class Rates:
         return 1.0 / self.fdi_hz
 
 
+RATE_MULTIPLES = (("plant_hz", "attitude_hz"), ("plant_hz", "fdi_hz"),
+                  ("attitude_hz", "position_hz"))
+"""(faster, slower): one clock, so each faster rate is an integer multiple of the slower."""
+
+
+def integer_multiples(r: Rates) -> tuple[str, str] | None:
+    """The first pair of :data:`RATE_MULTIPLES` whose ratio is not an integer >= 1 (to 1e-9)."""
+    for fast, slow in RATE_MULTIPLES:
+        f, s = getattr(r, fast), getattr(r, slow)
+        ratio = f / s
+        n = round(ratio) if math.isfinite(ratio) else 0
+        if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+            return slow, (f"{fast} ({f:g} Hz) must be an integer multiple of {slow} ({s:g} Hz); "
+                          f"the ratio is {ratio:.6g}")
+    return None
+
+
+_WEIGHT = PerAxis(Number(0.0, bound=WEIGHT_BOUND))
+
+
 @dataclass(frozen=True)
 class NMPCSettings:
     """One attitude NMPC: horizon and weights of (19) or (28).
@@ -53,10 +128,14 @@ class NMPCSettings:
     ``Q_dtau`` are diagonals, one entry per controlled axis (3 healthy, 2 fault).
     """
 
-    horizon: int
-    Q_eta: tuple[float, ...]
-    Q_dtau: tuple[float, ...]
-    dt: float = 0.01  # [s] prediction step Delta t of (18); the attitude period
+    horizon: int = field(metadata=key(Integer(1, 100), unit="steps", source="Table 2",
+                                      doc="prediction horizon (N_p healthy, N_f under fault)"))
+    Q_eta: tuple[float, ...] = field(metadata=key(
+        _WEIGHT, source="Table 2", doc="diagonal of the angle-error weight, by axis"))
+    Q_dtau: tuple[float, ...] = field(metadata=key(
+        _WEIGHT, source="Table 2", doc="diagonal of the torque-increment weight, by axis"))
+    dt: float = field(default=0.01, metadata=derived(  # [s] prediction step Delta t of (18)
+        lambda ctx: ctx["rates"].dt_attitude, "Delta t of (18) = 1 / rates.attitude_hz"))
 
     @property
     def n_axes(self) -> int:
@@ -73,46 +152,94 @@ def fault_nmpc_defaults() -> NMPCSettings:
     return NMPCSettings(horizon=8, Q_eta=(1.0, 1.0), Q_dtau=(0.1, 0.1))
 
 
+_TOL = Number(0.0, 1.0, lo_open=True, hi_open=True)
+
+
 @dataclass(frozen=True)
 class IpoptSettings:
     """Options passed to IPOPT on both solve paths."""
 
-    max_iter: int = 100
-    tol: float = 1e-8
-    acceptable_tol: float = 1e-6
-    print_level: int = 0
+    max_iter: int = field(default=100, metadata=key(
+        Integer(1, 10000), doc="iterations per solve", source="documented choice"))
+    tol: float = field(default=1e-8, metadata=key(_TOL, source="IPOPT's own default"))
+    acceptable_tol: float = field(default=1e-6, metadata=key(_TOL, source="IPOPT's own default"))
+    print_level: int = field(default=0, metadata=key(
+        Integer(0, 12), doc="IPOPT's range", source="silent"))
+
+
+def hover_thrust_ratio() -> float:
+    """m g / (4 K_T Omega_max^2) of the paper's vehicle (~0.449)."""
+    from .params import QuadParams
+
+    p = QuadParams()
+    return p.m * p.g / p.T_max
+
+
+def _above_hover(ratio: float) -> str | None:
+    hover = hover_thrust_ratio()
+    if ratio > hover:
+        return None
+    return (f"must be in ({hover:.4f}, 1]: above the hover thrust m g / (4 K_T Omega_max^2) = "
+            f"{hover:.4f} of the paper's vehicle, or it cannot hold altitude; got {ratio:g}")
+
+
+_GAIN = PerAxis(Number(0.0, lo_open=True, bound=GAIN_BOUND), axes=POSITION_AXES)
 
 
 @dataclass(frozen=True)
 class PositionGains:
     """FL position controller (17) gains and limits (paper: not given; see docs/)."""
 
-    kp: tuple[float, float, float] = (4.0, 4.0, 4.0)  # [1/s^2] position gain per axis x, y, z
-    kd: tuple[float, float, float] = (4.0, 4.0, 4.0)  # [1/s] velocity gain per axis
-    eps_max: float = float(np.deg2rad(30.0))  # [rad] |phi_r|, |theta_r| limit of (17)
-    T_max_ratio: float = 0.9  # [-] T_max of (17) as a fraction of 4 K_T Omega_max^2
-    # "position": invert (1b)-(2) at the position rate, as the paper; "attitude": hold v at
-    # the position rate but redo the yaw-dependent inversion every attitude step (D14)
-    inversion: str = "position"
+    kp: tuple[float, float, float] = field(default=(4.0, 4.0, 4.0), metadata=key(
+        _GAIN, unit="1/s^2", doc="position gain per axis", source="double pole at -2 rad/s"))
+    kd: tuple[float, float, float] = field(default=(4.0, 4.0, 4.0), metadata=key(
+        _GAIN, unit="1/s", doc="velocity gain per axis", source="double pole at -2 rad/s"))
+    eps_max: float = field(default=math.radians(30.0), metadata=key(  # [rad] |phi_r|, |theta_r|
+        Number(0.0, 90.0, lo_open=True, hi_open=True, unit="deg", scale=(math.radians, _degrees)),
+        unit="deg", name="eps_max_deg", source="documented choice",
+        doc="limit on |phi_r|, |theta_r| of (17); stored as `eps_max` in rad"))
+    T_max_ratio: float = field(default=0.9, metadata=key(
+        Number(0.0, 1.0, lo_open=True), source="documented choice",
+        also=Also(_above_hover, "above the hover thrust ratio 0.4490"),
+        doc="T_max of (17) / (4 K_T Omega_max^2)"))
+    inversion: InversionRate = field(default="position", metadata=key(
+        Choice.of(InversionRate), source="the paper",
+        doc="where (1b)-(2) is inverted: at the position rate, or every attitude step (D14)"))
 
 
 @dataclass(frozen=True)
 class ControllerSettings:
     """Attitude and position control settings."""
 
-    solver: SolverPath = "persistent"
-    healthy: NMPCSettings = field(default_factory=healthy_nmpc_defaults)
-    fault: NMPCSettings = field(default_factory=fault_nmpc_defaults)
-    ipopt: IpoptSettings = field(default_factory=IpoptSettings)
-    position: PositionGains = field(default_factory=PositionGains)
+    solver: SolverPath = field(default="persistent", metadata=key(
+        Choice.of(SolverPath), source="docs/nmpc.md: build once, update mutable Params"))
+    healthy: NMPCSettings = field(default_factory=healthy_nmpc_defaults, metadata=key(
+        Section(NMPCSettings, ctx={"axes": HEALTHY_AXES}), doc="NMPC (19)"))
+    fault: NMPCSettings = field(default_factory=fault_nmpc_defaults, metadata=key(Section(
+        NMPCSettings, ctx={"axes": FAULT_AXES,
+                           "axis_notes": {"psi": "yaw is not controlled under fault, paper (28)"}}),
+        doc="NMPC (28)"))
+    ipopt: IpoptSettings = field(default_factory=IpoptSettings, metadata=key(
+        Section(IpoptSettings), doc="both solve paths"))
+    position: PositionGains = field(default_factory=PositionGains, metadata=key(
+        Section(PositionGains), doc="FL position controller (17)"))
 
 
 @dataclass(frozen=True)
 class FDISettings:
     """FDI module (29)-(43)."""
 
-    enabled: bool = True
-    beta: float = 1e-2  # [-] threshold ratio of (42), paper Sec. 4
+    enabled: bool = field(default=True, metadata=key(Flag()))
+    beta: float = field(default=1e-2, metadata=key(  # [-] threshold ratio of (42)
+        Number(0.0, 1.0, lo_open=True, hi_open=True), doc="threshold ratio of (42)",
+        source="paper Sec. 4: beta = 1e-2"))
+
+
+def _after(prev: FaultEvent, cur: FaultEvent, prev_key: str) -> tuple[str, str] | None:
+    if cur.t > prev.t:
+        return None
+    return "t", (f"fault times must increase strictly; {cur.t:g} s is not after "
+                 f"{prev_key}.t = {prev.t:g} s")
 
 
 @dataclass(frozen=True)
@@ -124,38 +251,63 @@ class FaultEvent:
     replaces an earlier one (at most one rotor stuck at a time).
     """
 
-    t: float  # [s]
-    rotor: int  # 1..4
-    alpha: float | str  # [-] in [0, 1], or "hold"
+    t: float = field(metadata=key(  # [s]
+        Number(0.0, Ref("duration"), hi_open=True, unit="s"), unit="s",
+        doc="the rotor is stuck from this time on"))
+    rotor: int = field(metadata=key(Integer(1, 4), doc="which rotor (paper's 1-based labels)"))
+    alpha: float | str = field(metadata=key(  # [-] in [0, 1], or "hold"
+        OrWord(Number(0.0, 1.0), HOLD, "fraction of Omega_max"),
+        doc="stuck speed alpha Omega_max (9); `hold`: stuck at its actual speed at time `t`"))
+
+
+TRAJECTORY_PARAMS = {
+    "paper": {},
+    "hover": {"position": Key(Vector(POSITION_AXES, Number(unit="m"), unit="m"), unit="m",
+                              required=True, doc="the position held")},
+}
+"""The ``params`` keys of each trajectory kind (docs/trajectory.md)."""
 
 
 @dataclass(frozen=True)
 class TrajectorySettings:
     """Reference trajectory; see docs/trajectory.md."""
 
-    kind: str = "paper"
-    params: dict = field(default_factory=dict)
+    kind: TrajectoryKind = field(default="paper", metadata=key(
+        Choice.of(TrajectoryKind), source="paper Sec. 4: a feasible smooth trajectory",
+        doc="`paper`: smooth path between hover points; `hover`: a fixed position"))
+    params: dict = field(default_factory=dict, metadata=key(
+        Variant("kind", TRAJECTORY_PARAMS), doc="keys by kind"))
 
 
 @dataclass(frozen=True)
 class NoiseSettings:
     """Measurement model (paper: not given). Default: exact state feedback."""
 
-    gyro_std: float = 0.0  # [rad/s] white noise on the body rates seen by FDI and NMPC
-    seed: int = 0
+    gyro_std: float = field(default=0.0, metadata=key(  # [rad/s] on the rates seen by FDI, NMPC
+        Number(0.0, unit="rad/s", bound=NOISE_BOUND), unit="rad/s",
+        doc="white noise on the body rates seen by FDI and NMPC", source="exact feedback"))
+    seed: int = field(default=0, metadata=key(Integer(0, 2**32 - 1), doc="noise generator seed"))
 
 
 @dataclass(frozen=True)
 class Scenario:
     """A whole closed-loop run, as loaded from a scenario YAML file."""
 
-    name: str
-    duration: float  # [s]
-    description: str = ""
-    rates: Rates = field(default_factory=Rates)
-    trajectory: TrajectorySettings = field(default_factory=TrajectorySettings)
-    controller: ControllerSettings = field(default_factory=ControllerSettings)
-    fdi: FDISettings = field(default_factory=FDISettings)
-    faults: tuple[FaultEvent, ...] = ()
-    noise: NoiseSettings = field(default_factory=NoiseSettings)
+    name: str = field(metadata=key(
+        Text(r"[A-Za-z0-9_-]+", 100, "it names the results folder"), doc="the run's name"))
+    duration: float = field(metadata=key(  # [s]
+        Number(0.0, MAX_DURATION, lo_open=True, unit="s"), unit="s",
+        doc="length of the run", source="the paper's runs are 4 s"))
+    description: str = field(default="", metadata=key(Text()))
+    rates: Rates = field(default_factory=Rates, metadata=key(
+        Section(Rates, check=integer_multiples), doc="multi-rate loop"))
+    trajectory: TrajectorySettings = field(default_factory=TrajectorySettings, metadata=key(
+        Section(TrajectorySettings), doc="reference trajectory"))
+    controller: ControllerSettings = field(default_factory=ControllerSettings, metadata=key(
+        Section(ControllerSettings)))
+    fdi: FDISettings = field(default_factory=FDISettings, metadata=key(Section(FDISettings)))
+    faults: tuple[FaultEvent, ...] = field(default=(), metadata=key(
+        Items(Section(FaultEvent), "events", pair=_after), doc="stuck-rotor events"))
+    noise: NoiseSettings = field(default_factory=NoiseSettings, metadata=key(
+        Section(NoiseSettings), doc="measurement model"))
     source: str = field(default="", compare=False)  # file it was read from, for messages

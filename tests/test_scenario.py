@@ -125,8 +125,8 @@ def test_round_trip_of_non_default_scenario_and_dump(tmp_path):
 
 def test_to_dict_fills_every_key():
     d = scenario_to_dict(scenario_from_dict({"name": "x", "duration": 2}))
-    assert list(d) == ["name", "description", "duration", "rates", "trajectory", "controller",
-                       "fdi", "noise", "faults"]
+    assert list(d) == ["schema_version", "name", "duration", "description", "rates",
+                       "trajectory", "controller", "fdi", "faults", "noise"]
     assert d["controller"]["fault"]["Q_eta"] == {"phi": 1.0, "theta": 1.0}
     assert d["controller"]["position"]["eps_max_deg"] == pytest.approx(30.0)
 
@@ -226,6 +226,29 @@ BAD = [
     ("python_tag", "name: !!python/object:os.system a\nduration: 4\n",
      ["YAML error at line 1", "python/object"]),
     ("missing_file", None, ["file not found"]),
+    # issue 9: bounded input, YAML 1.2 typing, schema_version
+    ("rate_huge", "name: a\nduration: 4\nrates: {plant_hz: 1e9}\n",
+     ["rates.plant_hz", "at most 1e+06 Hz"]),
+    ("rate_near_zero", "name: a\nduration: 4\nrates: {position_hz: 1e-320}\n",
+     ["rates.position_hz", "at least 0.001 Hz"]),
+    ("run_too_costly", "name: a\nduration: 600\n"
+     "rates: {plant_hz: 1e6, attitude_hz: 1000, fdi_hz: 1000}\n",
+     ["duration", "6e+08 plant steps", "at most 1e+08"]),
+    ("shorter_than_a_step", "name: a\nduration: 0.001\n",
+     ["duration", "at least one attitude period"]),
+    ("int_beyond_float", "name: a\nduration: 1" + "0" * 400 + "\n",
+     ["duration", "an integer of about 401 digits"]),
+    ("int_beyond_parser", "name: a\nduration: 4\nnoise: {seed: " + "7" * 5000 + "}\n",
+     ["noise.seed", "an integer of 5000 digits"]),
+    ("nested_too_deep", "name: a\nduration: 4\nx: " + "[" * 40 + "]" * 40 + "\n",
+     ["YAML error at line 3", "nested deeper than 32 levels"]),
+    ("sexagesimal_is_a_string", "name: a\nduration: 1:30\n",
+     ["duration", "got a string ('1:30')"]),
+    ("yes_is_a_string", "name: a\nduration: 4\nfdi: {enabled: yes}\n",
+     ["fdi.enabled", "true or false", "a string ('yes')"]),
+    ("newer_schema", "schema_version: 2\nname: a\nnew_key: 1\n",
+     ["schema_version", "schema version 2", "up to 1", "update the package"]),
+    ("nul_byte", "name: a\x00\nduration: 4\n", ["unacceptable character #x0000"]),
 ]
 
 

@@ -255,6 +255,8 @@ def test_quick_benchmark_writes_table(quick_table):
     assert list(df.columns) == rp.COLUMNS
     for f in ("timings.md", "timings_steps.csv", "timings_per_step.png", "timings_horizon.png"):
         assert (out / f).exists(), f
+    md = (out / "timings.md").read_text()
+    assert "{" not in md.split("```")[0], "unformatted placeholder in timings.md"
     sc = df[df.section == "scenario"]
     assert sorted(zip(sc.path, sc.nmpc, strict=True)) == sorted(
         (p, k) for p in PATH_NAMES for k in ("healthy", "fault")

@@ -175,7 +175,7 @@ def _timing_table(sub: pd.DataFrame, title: str) -> list[str]:
     """One section of timing rows (``sub``: rows of one section of the table)."""
     paper = ", ".join(f"{v:g} ms {k}" for k, v in NMPC_MEAN_MS.items())
     lines = [f"## {title}", "", f"Times in ms; `x paper` = paper mean ({paper}) / our mean; "
-             "`/ floor` = median / direct-CasADi median; `> {PERIOD_MS:g} ms` = share of steps "
+             f"`/ floor` = median / direct-CasADi median; `> {PERIOD_MS:g} ms` = share of steps "
              f"over the sampling period ({PERIOD_MS:g} ms); `max du` = largest |u(0) - u_floor(0)| "
              f"(scaled torques, tolerance {U_TOL:g}).", ""]  # fmt: skip
     lines += ["| " + " | ".join(HEADS) + " |", "|" + "---|" * len(HEADS)]

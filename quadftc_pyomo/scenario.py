@@ -26,7 +26,7 @@ import yaml
 from . import __version__
 from .atomic import atomic_write_text
 from .config import MAX_DURATION, Scenario
-from .schema import Also, Checker, Integer, Key, Section, yaml12
+from .schema import Also, Checker, Integer, Key, Section, int_text, yaml12
 
 __all__ = ["load_scenario", "scenario_from_dict", "scenario_to_dict", "dump_scenario",
            "check_run_cost", "MAX_DURATION", "SCHEMA_VERSION"]
@@ -46,8 +46,8 @@ RUN_COSTS = (  # (what, formula, cost of a scenario, most allowed): docs/scenari
 def _newer(version: int) -> str | None:
     if version <= SCHEMA_VERSION:
         return None
-    return (f"the file is for schema version {version}; this quadftc_pyomo ({__version__}) "
-            f"reads versions up to {SCHEMA_VERSION}: update the package")
+    return (f"the file is for schema version {int_text(version)}; this quadftc_pyomo "
+            f"({__version__}) reads versions up to {SCHEMA_VERSION}: update the package")
 
 
 def check_run_cost(sc: Scenario) -> tuple[str, str] | None:

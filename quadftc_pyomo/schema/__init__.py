@@ -12,7 +12,7 @@ docs/scenario.md (:func:`walk`). Modules: :mod:`.messages` (one-line errors),
 :mod:`.yaml12` (the YAML 1.2 core loader, bounded).
 """
 
-from .messages import Checker, LongInteger, join, printable, shorten, show
+from .messages import Checker, LongInteger, int_text, join, printable, shorten, show
 from .sections import Items, Section, Variant, walk
 from .values import (
     Also,
@@ -35,4 +35,5 @@ from .values import (
 
 __all__ = ["Also", "Bound", "Check", "Checker", "Choice", "Flag", "Integer", "Items", "Key",
            "LongInteger", "Number", "OrWord", "PerAxis", "Ref", "Row", "Section", "Text",
-           "Variant", "Vector", "derived", "join", "key", "printable", "shorten", "show", "walk"]
+           "Variant", "Vector", "derived", "int_text", "join", "key", "printable", "shorten",
+           "show", "walk"]

@@ -117,7 +117,10 @@ def observe_torque(
     ndarray, shape (3,)
         Observed torques (tau_phi_p, tau_theta_p, tau_psi_p) [N m].
     """
-    return J @ (omega - omega_prev) / dt_fdi + np.cross(omega, J @ omega)  # (32)
+    Jw = J @ omega
+    wx, wy, wz = omega
+    gyro = np.array([wy * Jw[2] - wz * Jw[1], wz * Jw[0] - wx * Jw[2], wx * Jw[1] - wy * Jw[0]])
+    return J @ (omega - omega_prev) / dt_fdi + gyro  # (32): omega x J omega written out
 
 
 def normalisation(params: QuadParams) -> np.ndarray:
@@ -323,6 +326,6 @@ class FDI:
 
 def _vec(x: np.ndarray, n: int, name: str) -> np.ndarray:
     v = np.array(x, dtype=float).reshape(-1)
-    if v.shape != (n,) or not np.all(np.isfinite(v)):
+    if v.shape != (n,) or not np.isfinite(v).all():
         raise ValueError(f"{name} must be {n} finite numbers, got {x!r}")
     return v

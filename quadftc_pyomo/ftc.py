@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 
@@ -142,6 +143,9 @@ class FaultTolerantController:
     omega0 : array_like, shape (3,), optional
         Body rates at the start of the first FDI period [rad/s]; default the
         first measurement's.
+    oracle : bool
+        Baseline, not the paper's scheme: the mode follows :meth:`inform_fault`
+        (the fault known exactly at its onset) and the FDI only observes.
     """
 
     def __init__(
@@ -152,15 +156,17 @@ class FaultTolerantController:
         rates: Rates,
         trajectory: Callable[[float], RefPoint],
         omega0: np.ndarray | None = None,
+        oracle: bool = False,
     ) -> None:
         self.params = params
+        self.oracle = bool(oracle)
         self.schedule = Schedule.from_rates(rates)
         self.trajectory = trajectory
-        self.fdi_enabled = bool(fdi.enabled)
+        self.fdi_enabled = bool(fdi.enabled) and not self.oracle
         self._reinvert = controller.position.inversion == "attitude"  # D14
         self.position = PositionController(params, controller.position)
         self.attitude = AttitudeController(params, controller)
-        if self.fdi_enabled:  # build the fault models now, not inside the first fault step
+        if self.fdi_enabled or self.oracle:  # build the fault models now, not in a fault step
             self.attitude.prepare((1, 2, 3, 4))
         self._fdi_args = (params, rates.dt_fdi, fdi.beta)
         self.fdi = FDI(*self._fdi_args, omega0=omega0)
@@ -172,6 +178,7 @@ class FaultTolerantController:
         self._ref: RefPoint | None = None
         self._pos_cmd: PositionCommand | None = None
         self._last_fdi: FDIOutput | None = None
+        self.times = dict.fromkeys(("fdi", "position", "attitude"), 0.0)  # [s] per block
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, params: QuadParams | None = None,
@@ -197,6 +204,12 @@ class FaultTolerantController:
         """Calls of :meth:`step` so far (plant periods)."""
         return self._n
 
+    def inform_fault(self, t: float, rotor: int, stuck_speed: float) -> None:
+        """Oracle baseline only: ``rotor`` is stuck at ``stuck_speed`` [rpm] from ``t`` [s]."""
+        if not self.oracle:
+            raise RuntimeError("inform_fault() is for the oracle baseline (oracle=True)")
+        self.modes.inform(t, rotor, float(stuck_speed) ** 2)
+
     def reads_due(self) -> dict[str, bool]:
         """Gyro readings the next :meth:`step` uses: ``{"fdi": ..., "attitude": ...}``."""
         n = self._n
@@ -219,13 +232,20 @@ class FaultTolerantController:
         n = self._check_time(meas.t)
         if n == 0 and not self._omega0_given:
             self.fdi = FDI(*self._fdi_args, omega0=meas.fdi_rates)
+        t0 = perf_counter()
         fdi_out = self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
+        t1 = perf_counter()
         if self.schedule.position_due(n):  # FL position controller (17)
             self._ref = self.trajectory(meas.t)
             self._pos_cmd = self.position(meas.state(), self._ref)
+        t2 = perf_counter()
         att = self._attitude_step(meas) if self.schedule.attitude_due(n) else None
         self._ref_sq_sum += self._speeds_ref**2  # applied over [t, t + dt)
         self._n += 1
+        times = self.times
+        times["fdi"] += t1 - t0
+        times["position"] += t2 - t1
+        times["attitude"] += perf_counter() - t2
         return ControlOutput(self._speeds_ref, att, fdi_out)
 
     def finish(self, meas: Measurement) -> FDIOutput | None:
@@ -260,7 +280,7 @@ class FaultTolerantController:
         if self._reinvert and not self.schedule.position_due(self._n):
             # D14: v held from the position step, inversion at the current yaw
             pos_cmd = self._pos_cmd = self.position.invert(pos_cmd.v, float(meas.eta[2]))
-        if self.fdi_enabled:
+        if self.fdi_enabled or self.oracle:
             self.modes.commit(meas.t)
         mode = self.modes.mode
         eta_ref = np.array([pos_cmd.phi, pos_cmd.theta, self._ref.psi])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from . import state as S
 from .fdi import FDIOutput
@@ -43,8 +44,8 @@ FDI_COLUMNS = (
 """Columns of ``fdi.csv``: observer (32) and actual torques [N m], residual (34) [rpm^2]."""
 
 
-def _named(prefix_names, values) -> dict:
-    return dict(zip(prefix_names, (float(v) for v in values), strict=True))
+def _named(names, values) -> dict:
+    return dict(zip(names, np.asarray(values, dtype=float).tolist(), strict=True))
 
 
 def control_row(rec: AttitudeRecord, x: np.ndarray, ref_now: RefPoint, plant: Plant,
@@ -83,15 +84,24 @@ def control_row(rec: AttitudeRecord, x: np.ndarray, ref_now: RefPoint, plant: Pl
     return row
 
 
-def fdi_row(out: FDIOutput, actual_speeds: np.ndarray, params: QuadParams) -> dict:
-    """One row of ``fdi.csv`` (keys :data:`FDI_COLUMNS`).
+def fdi_frame(samples: list[tuple[FDIOutput, np.ndarray]], params: QuadParams) -> pd.DataFrame:
+    """``fdi.csv`` (columns :data:`FDI_COLUMNS`) from the FDI samples of a run.
 
-    ``actual_speeds`` are the rotor speeds applied over the last plant step of
-    the FDI period [rpm]; their torques (11) are the truth the observer (32) estimates.
+    Each sample comes with the rotor speeds applied over the last plant step of
+    its period [rpm]; their torques (11) are the truth the observer (32) estimates.
+    Built once at the end of a run: at 1 kHz a row object per sample would cost
+    more than the FDI itself.
     """
-    tau_true = (params.M @ actual_speeds**2)[1:]
-    row = {"t": out.t, **_named(("tau_p_phi", "tau_p_theta", "tau_p_psi"), out.tau_p)}
-    row.update(_named(("tau_phi", "tau_theta", "tau_psi"), tau_true))
-    row.update(_named(("d1", "d2", "d3"), out.d))
-    row.update(norm_d=out.norm_d, detected=out.detected, rotor=out.rotor or 0)
-    return row
+    if not samples:
+        return pd.DataFrame(columns=FDI_COLUMNS)
+    outs = [o for o, _ in samples]
+    tau_true = np.array([(params.M @ a**2)[1:] for _, a in samples])
+    cols = {"t": [o.t for o in outs]}
+    cols.update(zip(("tau_p_phi", "tau_p_theta", "tau_p_psi"),
+                    np.array([o.tau_p for o in outs]).T, strict=True))  # fmt: skip
+    cols.update(zip(("tau_phi", "tau_theta", "tau_psi"), tau_true.T, strict=True))
+    cols.update(zip(("d1", "d2", "d3"), np.array([o.d for o in outs]).T, strict=True))
+    cols["norm_d"] = [o.norm_d for o in outs]
+    cols["detected"] = [bool(o.detected) for o in outs]
+    cols["rotor"] = [o.rotor or 0 for o in outs]
+    return pd.DataFrame(cols, columns=FDI_COLUMNS)

@@ -148,6 +148,18 @@ class ModeManager:
         assert out.Omega_alpha_sq is not None
         self._pending = (out.rotor, out.Omega_alpha_sq)
 
+    def inform(self, t: float, rotor: int, Omega_alpha_sq: float) -> None:
+        """The oracle baseline: the fault is known exactly at its onset ``t`` [s].
+
+        Not the paper's scheme: it sets the pending decision as an ideal FDI
+        would (no detection delay, exact stuck speed), applied at the next
+        :meth:`commit` like any decision. Upper bound of what the FDI can give.
+        """
+        if rotor not in ROTORS:
+            raise ValueError(f"rotor must be one of 1, 2, 3, 4, got {rotor!r}")
+        self._t_first = float(t)
+        self._pending = (int(rotor), float(Omega_alpha_sq))
+
     def commit(self, t: float) -> DetectionEvent | None:
         """Apply the pending decision at control step ``t`` [s].
 

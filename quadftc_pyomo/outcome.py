@@ -15,6 +15,7 @@ these outcomes, not new outcomes.
 from __future__ import annotations
 
 import enum
+import math
 
 import numpy as np
 
@@ -25,6 +26,8 @@ MAX_TILT = np.deg2rad(80.0)
 
 MAX_POS_ERROR = 5.0
 """[m] a distance to the reference beyond this ends the run as diverged."""
+
+_PHI, _THETA = S.INDEX["phi"], S.INDEX["theta"]
 
 MAX_FALLBACK_SHARE = 0.05
 """A run whose NMPC fell back to the safe command (D6) on more than this share of its
@@ -112,10 +115,11 @@ def exit_check(x: np.ndarray, pos_ref: np.ndarray) -> Outcome | None:
     pos_ref : ndarray, shape (3,)
         Reference position at the same time [m].
     """
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x).all():
         return Outcome.DIVERGED
-    if max(abs(x[S.INDEX["phi"]]), abs(x[S.INDEX["theta"]])) > MAX_TILT:
+    if max(abs(x[_PHI]), abs(x[_THETA])) > MAX_TILT:
         return Outcome.DIVERGED
-    if np.linalg.norm(S.pos(x) - pos_ref) > MAX_POS_ERROR:
+    dx, dy, dz = (x[S.POS] - pos_ref).tolist()
+    if math.sqrt(dx * dx + dy * dy + dz * dz) > MAX_POS_ERROR:
         return Outcome.DIVERGED
     return None

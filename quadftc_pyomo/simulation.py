@@ -29,7 +29,7 @@ from . import state as S
 from . import stops
 from .config import HOLD, FaultEvent, Scenario
 from .ftc import ControlOutput, FaultTolerantController
-from .logs import FDI_COLUMNS, LOG_COLUMNS, control_row, fdi_row
+from .logs import FDI_COLUMNS, LOG_COLUMNS, control_row, fdi_frame
 from .modes import DetectionEvent
 from .outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check, grade
 from .params import QuadParams
@@ -79,6 +79,9 @@ class SimulationResult:
         Where :func:`quadftc_pyomo.runner.run` wrote the results.
     warnings : list of str
         Problems that did not stop the run (e.g. a figure that could not be written).
+    time_split : dict
+        Wall time per block [s]: setup (model building), sensor, fdi, position,
+        attitude (NMPC and speed calculator), logging, plant, exit check.
     """
 
     scenario: Scenario
@@ -96,6 +99,7 @@ class SimulationResult:
     error_traceback: str = ""
     folder: Path | None = None
     warnings: list[str] = field(default_factory=list)
+    time_split: dict = field(default_factory=dict)
 
     @cached_property
     def summary(self) -> dict:
@@ -119,6 +123,7 @@ class ClosedLoop:
 
     def __init__(self, scenario: Scenario, params: QuadParams | None = None,
                  progress: Callable[[float], None] | None = None) -> None:  # fmt: skip
+        t_setup = time.perf_counter()
         self.scenario = sc = scenario
         self.params = params = params or QuadParams()
         self.dt = sc.rates.dt_plant
@@ -134,8 +139,11 @@ class ClosedLoop:
         self._faults = sorted(sc.faults, key=lambda f: f.t)
         self.fault_truth: list[dict] = []
         self.rows: list[dict] = []
-        self.fdi_rows: list[dict] = []
+        self.fdi_samples: list[tuple] = []  # (FDIOutput, rotor speeds of its last step)
         self._actual = self.plant.speeds  # rotor speeds over the last plant step
+        # [s] wall time per block of the loop; "setup" includes building the NMPC models
+        self.times = dict.fromkeys(("sensor", "controller", "logging", "plant", "exit"), 0.0)
+        self.times["setup"] = time.perf_counter() - t_setup
 
     def run(self) -> SimulationResult:
         """Step to the end, a divergence, a stop signal or an error; the log so far is kept."""
@@ -171,14 +179,26 @@ class ClosedLoop:
 
     def step(self, n: int) -> Outcome | None:
         """Plant period ``n``: faults, sensor, controller, log, plant, exit check."""
+        pc, times = time.perf_counter, self.times
+        t0 = pc()
         t = n * self.dt
         self.inject_faults(t)
         x = self.plant.x
         meas = self.sensor.measure(t, x, **self.controller.reads_due())
+        t1 = pc()
         out = self.controller.step(meas)
+        t2 = pc()
         self.record(out, x)
+        t3 = pc()
         self._actual = self.plant.step(out.speeds_ref)
-        return exit_check(self.plant.x, self.trajectory((n + 1) * self.dt).pos)
+        t4 = pc()
+        stop = exit_check(self.plant.x, self.trajectory((n + 1) * self.dt).pos)
+        times["sensor"] += t1 - t0
+        times["controller"] += t2 - t1
+        times["logging"] += t3 - t2
+        times["plant"] += t4 - t3
+        times["exit"] += pc() - t4
+        return stop
 
     def inject_faults(self, t: float) -> None:
         """Apply every fault event of the timeline due at ``t``."""
@@ -190,7 +210,7 @@ class ClosedLoop:
     def record(self, out: ControlOutput, x: np.ndarray) -> None:
         """Log rows for what the controller did at this step."""
         if out.fdi is not None:
-            self.fdi_rows.append(fdi_row(out.fdi, self._actual, self.params))
+            self.fdi_samples.append((out.fdi, self._actual))
         if out.attitude is not None:
             # the reference trajectory at t, not the sample the FL controller holds
             ref_now = self.trajectory(out.attitude.t)
@@ -206,7 +226,7 @@ class ClosedLoop:
             out = self.controller.finish(self.sensor.measure(self.plant.t, x, fdi=due,
                                                              attitude=False))  # fmt: skip
             if out is not None:
-                self.fdi_rows.append(fdi_row(out, self._actual, self.params))
+                self.fdi_samples.append((out, self._actual))
 
     def result(self, outcome: Outcome, wall_s: float, **extra) -> SimulationResult:
         """The run so far as a :class:`SimulationResult` (``extra``: its other fields)."""
@@ -214,11 +234,17 @@ class ClosedLoop:
         return SimulationResult(
             scenario=self.scenario, outcome=outcome,
             log=pd.DataFrame(self.rows, columns=LOG_COLUMNS),
-            fdi_log=pd.DataFrame(self.fdi_rows, columns=FDI_COLUMNS),
+            fdi_log=fdi_frame(self.fdi_samples, self.params),
             events=list(ctrl.events), unisolated=int(ctrl.modes.unisolated),
             fault_truth=list(self.fault_truth), solver_info=dict(ctrl.attitude.solver_info),
-            wall_s=float(wall_s), params=self.params, **extra,
+            wall_s=float(wall_s), params=self.params, time_split=self._time_split(), **extra,
         )  # fmt: skip
+
+    def _time_split(self) -> dict:
+        """Wall time per block [s]; the controller's share split into its blocks."""
+        loop = dict(self.times)
+        loop.pop("controller")
+        return {**loop, **self.controller.times}
 
 
 def _truth(ev: FaultEvent, stuck: float, params: QuadParams) -> dict:

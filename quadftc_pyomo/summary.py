@@ -6,6 +6,10 @@ added, removed or renamed):
 - 1 (unversioned): the NMPC timing of the fault mode was ``nmpc.faulty``.
 - 2: ``schema_version`` added; ``nmpc.faulty`` renamed ``nmpc.fault``, the mode's
   name in the controller (issue 8). No other key or value changed.
+- 3: ``time_split_s`` added (wall time per block of the loop, setup apart);
+  ``outcome`` may also be ``degraded`` or ``error``, explained by
+  ``outcome_detail``; non-finite figures are ``null``, listed under
+  ``undefined`` (docs/outputs.md, issue 9).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from .fdi import beta_equivalent, threshold
 from .paper import DETECTION_DELAY_S
 from .params import QuadParams
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """Version of the keys of ``summary.json`` (history in the module docstring)."""
 
 MS_KEYS = ("mean_ms", "median_ms", "p95_ms", "p99_ms", "max_ms")
@@ -198,4 +202,5 @@ def summarize(result) -> dict:
         "nmpc": {"healthy": _nmpc_block(log[~fault]), "fault": _nmpc_block(log[fault])},
         "solver": solver_info,
         "wall_s": float(wall_s),
+        "time_split_s": {k: float(v) for k, v in result.time_split.items()},
     }

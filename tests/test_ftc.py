@@ -1,4 +1,4 @@
-"""The public controller object, its schedule, the sensor, the exit check and the loop built on them."""
+"""The public controller object, its schedule, the sensor, the exit check and the loop."""
 
 import importlib.util
 from dataclasses import replace
@@ -152,3 +152,62 @@ def test_a_diverging_run_stops_and_keeps_its_log():
     assert res.outcome is Outcome.DIVERGED
     assert 20 < len(res.log) < 300 and res.summary["outcome"] == "diverged"
     assert res.log["t"].iloc[-1] < 3.0
+
+
+def test_cached_solvers_give_the_same_run_and_are_reset_between_users():
+    from quadftc_pyomo.nmpc import cache
+
+    sc = replace(_nominal(), faults=(FaultEvent(t=0.3, rotor=2, alpha=0.62),))
+    cache.clear()
+    first = simulate(sc, duration=0.6)
+    n = cache.size()
+    assert n == 5  # healthy + one fault model per rotor, built once
+    second = simulate(sc, duration=0.6)
+    assert cache.size() == n
+    cols = ["tau_phi_r", "tau_theta_r", "tau_psi_r", "Omega1_r", "Omega2_r", "d1", "norm_d"]
+    np.testing.assert_array_equal(first.log[cols].to_numpy(), second.log[cols].to_numpy())
+    # two live controllers interleaving on one cached solver: each use after the other's
+    # starts cold (without the claim, a would warm-start from b's solution)
+    a = FaultTolerantController.from_scenario(sc, P)
+    b = FaultTolerantController.from_scenario(sc, P)
+    solver = a.attitude._solver("healthy")
+    assert solver is b.attitude._solver("healthy")
+    resets = []
+    real_reset = solver.reset
+    solver.reset = lambda: (resets.append(1), real_reset())
+    eta, w, ref = np.zeros(3), np.zeros(3), np.array([0.01, 0.0, 0.0])
+    a.attitude.step(Mode(), eta, w, ref, P.m * P.g)  # first use: cold
+    a.attitude.step(Mode(), eta, w, ref, P.m * P.g)  # same user, same model: warm
+    b.attitude.step(Mode(), eta, w, ref, P.m * P.g)  # another user's first: cold
+    a.attitude.step(Mode(), eta, w, ref, P.m * P.g)  # back to a, b used it last: cold
+    assert len(resets) == 3
+    del solver.reset
+
+
+def test_oracle_knows_the_fault_at_its_onset():
+    ctrl = FaultTolerantController.from_scenario(_nominal(), P)
+    with pytest.raises(RuntimeError, match="oracle"):
+        ctrl.inform_fault(0.1, 2, 0.6 * P.Omega_max)
+    sc = _nominal()
+    oracle = FaultTolerantController(P, sc.controller, sc.fdi, sc.rates,
+                                     FaultTolerantController.from_scenario(sc, P).trajectory,
+                                     oracle=True)
+    x = oracle.trajectory.initial_state()
+    for n in range(25):
+        if n == 10:
+            oracle.inform_fault(0.010, 3, 0.6 * P.Omega_max)
+        out = oracle.step(Measurement.exact(n * 1e-3, x))
+        if n == 10:  # an attitude step: the fault mode applies at once
+            assert out.attitude.mode == Mode(3, (0.6 * P.Omega_max) ** 2)
+    (ev,) = oracle.events
+    assert ev.t_detect == 0.010 and ev.rotor == 3 and ev.alpha_estimated == pytest.approx(0.6)
+
+
+def test_time_split_covers_the_run():
+    res = simulate(_nominal(), duration=0.3)
+    split = res.time_split
+    assert set(split) == {"setup", "sensor", "fdi", "position", "attitude", "logging", "plant",
+                          "exit"}
+    assert all(v >= 0 for v in split.values())
+    inside = sum(v for k, v in split.items() if k != "setup")
+    assert inside <= res.wall_s and split["attitude"] >= res.log["nmpc_ms"].sum() / 1e3

@@ -19,8 +19,9 @@ from .. import stops
 from ..config import ControllerSettings
 from ..modes import Mode
 from ..params import FaultAllocation, QuadParams
-from .model import PITCH_BOUND, build_fault_model, build_healthy_model
-from .solvers import FEAS_TOL, SolveResult, SolveTiming, make_solver
+from . import cache
+from .model import PITCH_BOUND
+from .solvers import FEAS_TOL, SolveResult, SolveTiming, starts_cold
 
 ZERO_MARGIN = 1e-6
 """Zero torque is 'strictly feasible' (D6) if every slack exceeds this fraction of Omega_max^2."""
@@ -90,19 +91,18 @@ class AttitudeController:
         self._fa = {i: FaultAllocation.for_rotor(params, i) for i in (1, 2, 3, 4)}
         self._tau_prev = np.zeros(3)
         self._last_key: object = None
+        self._prev_ok = False
         self.counts = {"steps": 0, "fallbacks": 0, "fallbacks_healthy": 0, "fallbacks_fault": 0}
         self.solver_info: dict = dict(self._solver("healthy").info)
 
     # ------------------------------------------------------------------ setup
     def _solver(self, key):
-        """Solver of the healthy model (``"healthy"``) or of stuck rotor ``key``."""
+        """Solver of the healthy model (``"healthy"``) or of stuck rotor ``key`` (cached)."""
         s = self._solvers.get(key)
         if s is None:
-            if key == "healthy":
-                model = build_healthy_model(self.params, self.settings.healthy)
-            else:
-                model = build_fault_model(self.params, self.settings.fault, key)
-            s = make_solver(self.settings.solver, self.params, model, self.settings.ipopt)
+            st = self.settings
+            nmpc = st.healthy if key == "healthy" else st.fault
+            s = cache.solver_for(st.solver, self.params, nmpc, st.ipopt, key)
             self._solvers[key] = s
         return s
 
@@ -121,6 +121,7 @@ class AttitudeController:
             s.reset()
         self._tau_prev = np.zeros(3)
         self._last_key = None
+        self._prev_ok = False
 
     @property
     def previous_torque(self) -> np.ndarray:
@@ -222,7 +223,9 @@ class AttitudeController:
     def _run(self, key, eta, omega, ref, T_r, u_prev, Oa=0.0):
         """Solve the NMPC ``key``; ``(result or None, time after solve, status)``."""
         solver = self._solver(key)
-        if key != self._last_key:  # the warm start of this model is stale
+        # the warm start is stale after a mode change or a failure (the controller's rule,
+        # shared with the benchmark), and when another controller used this cached solver last
+        if cache.claim(solver, self) | starts_cold(self._last_key, key, self._prev_ok):
             solver.reset()
         self._last_key = key
         eta = np.asarray(eta, dtype=float)
@@ -264,7 +267,7 @@ class AttitudeController:
         if not ok:
             self.counts["fallbacks"] += 1
             self.counts[f"fallbacks_{mode}"] += 1
-            self._last_key = None  # next step starts cold
+        self._prev_ok = ok  # a failed step makes the next one start cold
         t2 = time.perf_counter()
         if res is not None:
             st = res.timing

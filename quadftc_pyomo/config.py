@@ -55,6 +55,7 @@ RATE_BOUND = Bound(1e-3, 1e6, "sanity bound: 1 us steps; a run's cost is bounded
 WEIGHT_BOUND = Bound(None, 1e6, "sanity bound: weights act on scaled variables of order 1")
 GAIN_BOUND = Bound(None, 1e6, "sanity bound: poles of 1000 rad/s and beyond")
 NOISE_BOUND = Bound(None, 10.0, "sanity bound: 570 deg/s per sample")
+POSITION_BOUND = Bound(-1e4, 1e4, "sanity bound: 10 km from the origin")
 
 
 def _degrees(rad: float) -> float:
@@ -262,7 +263,8 @@ class FaultEvent:
 
 TRAJECTORY_PARAMS = {
     "paper": {},
-    "hover": {"position": Key(Vector(POSITION_AXES, Number(unit="m"), unit="m"), unit="m",
+    "hover": {"position": Key(Vector(POSITION_AXES, Number(unit="m", bound=POSITION_BOUND),
+                                     unit="m"), unit="m",
                               required=True, doc="the position held")},
 }
 """The ``params`` keys of each trajectory kind (docs/trajectory.md)."""

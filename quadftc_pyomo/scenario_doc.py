@@ -19,7 +19,7 @@ from typing import Any
 
 from .config import MAX_DURATION
 from .scenario import MAX_FILE_BYTES, RUN_COSTS, SCHEMA
-from .schema import Number, PerAxis, Row, walk
+from .schema import Number, Row, walk
 from .schema.yaml12 import MAX_DEPTH
 
 BLOCK = re.compile(r"(<!-- keys: (?P<path>[^>]*?) -->\n)(?:.*?)(<!-- /keys -->)", re.S)
@@ -62,7 +62,7 @@ def _bounds(tables: dict[str, list[Row]]) -> str:
     lines = ["| what | limit | why |", "|---|---|---|"]
     for path, rows in tables.items():
         for r in rows:
-            num = r.check.item if isinstance(r.check, PerAxis) else r.check
+            num = getattr(r.check, "item", r.check)  # per-axis values and vectors: their items
             b = num.bound if isinstance(num, Number) else None
             if b is not None:
                 key = f"{path}.{r.key}" if path != TOP else r.key

@@ -150,10 +150,9 @@ class Number(Check):
         return float(self.scale[1](value) if self.scale else value)
 
     def allowed(self) -> str:
-        if self.lo is None and self.hi is None:
-            return "finite"
         hi = f"`{self.hi.name}`" if isinstance(self.hi, Ref) else self.hi
-        text = _interval(self.lo, hi, self.lo_open, self.hi_open, _num)
+        text = "finite" if self.lo is None and hi is None else \
+            _interval(self.lo, hi, self.lo_open, self.hi_open, _num)
         if self.bound is not None:
             b = self.bound
             text += "".join(f", {op} {_num(v)}" for op, v in ((">=", b.lo), ("<=", b.hi))

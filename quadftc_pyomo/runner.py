@@ -186,11 +186,17 @@ def run(
         Bad scenario, duration or output folder (before simulating), or results
         that could not be written (:class:`WriteError`).
     """
-    from .scenario import MAX_DURATION, load_scenario
+    from dataclasses import replace
+
+    from .scenario import MAX_DURATION, check_run_cost, load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if duration is not None and not 0 < duration <= MAX_DURATION:
-        raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
+    if duration is not None:
+        if not 0 < duration <= MAX_DURATION:
+            raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
+        problem = check_run_cost(replace(sc, duration=float(duration)))
+        if problem is not None:
+            raise UserError(f"--duration {duration:g}: {problem[1]}")
     folder = None
     if out is not None:
         length = sc.duration if duration is None else duration

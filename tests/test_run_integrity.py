@@ -358,3 +358,14 @@ def test_controller_turns_a_solve_cut_short_by_a_signal_into_a_stop(monkeypatch)
         with pytest.raises(stops.StopRequested):
             ctrl.attitude.step(Mode(), np.zeros(3), np.zeros(3), np.zeros(3), 0.27)
     assert ctrl.attitude.counts["fallbacks"] == 0
+
+
+def test_duration_override_shorter_than_a_control_step_is_refused(tmp_path):
+    proc = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(NOMINAL), "--duration", "0.001",
+                           "--out", str(tmp_path / "o")], cwd=ROOT, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "error: --duration 0.001: must be at least one attitude period (1 / attitude_hz = "
+        "0.01 s), or no control step is run; got 0.001"]
+    assert not (tmp_path / "o").exists()

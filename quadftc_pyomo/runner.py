@@ -186,17 +186,10 @@ def run(
         Bad scenario, duration or output folder (before simulating), or results
         that could not be written (:class:`WriteError`).
     """
-    from dataclasses import replace
-
-    from .scenario import MAX_DURATION, check_run_cost, load_scenario
+    from .scenario import load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if duration is not None:
-        if not 0 < duration <= MAX_DURATION:
-            raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
-        problem = check_run_cost(replace(sc, duration=float(duration)))
-        if problem is not None:
-            raise UserError(f"--duration {duration:g}: {problem[1]}")
+    _check_duration(sc, duration)
     folder = None
     if out is not None:
         length = sc.duration if duration is None else duration
@@ -215,6 +208,21 @@ def run(
         if folder is not None:
             folder.release()
     return result
+
+
+def _check_duration(sc: Scenario, duration: float | None) -> None:
+    """UserError for a ``--duration`` override out of range or beyond a run's cost bounds."""
+    from dataclasses import replace
+
+    from .scenario import MAX_DURATION, check_run_cost
+
+    if duration is None:
+        return
+    if not 0 < duration <= MAX_DURATION:
+        raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
+    problem = check_run_cost(replace(sc, duration=float(duration)))
+    if problem is not None:
+        raise UserError(f"--duration {duration:g}: {problem[1]}")
 
 
 def _simulate(sc: Scenario, solver, duration, progress: bool) -> SimulationResult:

@@ -39,6 +39,8 @@ validate: $(STAMP)
 
 docs: $(STAMP)
 	$(PY) -m quadftc_pyomo.scenario_doc
+	$(PY) -m quadftc_pyomo.blocks
+	$(PY) -m quadftc_pyomo.equations
 
 diagnose: $(STAMP)
 	$(PY) -m quadftc_pyomo diagnose

@@ -86,18 +86,10 @@ def render() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Write ``docs/blocks.md``, or with ``--check`` exit 1 if it is stale."""
-    argv = sys.argv[1:] if argv is None else argv
-    text = render()
-    if "--check" in argv:
-        if not OUT.exists() or OUT.read_text(encoding="utf-8") != text:
-            print(f"{OUT} is stale: run `make docs`", file=sys.stderr)
-            return 1
-        return 0
-    from .atomic import atomic_write_text
+    from .docgen import write_or_check
 
-    atomic_write_text(OUT, text)
-    print(OUT)
-    return 0
+    argv = sys.argv[1:] if argv is None else argv
+    return write_or_check(OUT, render(), argv, "make docs")
 
 
 if __name__ == "__main__":

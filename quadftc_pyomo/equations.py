@@ -157,17 +157,10 @@ def render(root: Path) -> str:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     root = Path(__file__).resolve().parent.parent
-    target = root / "docs" / "equations.md"
-    text = render(root)
-    if "--check" in argv:
-        if not target.exists() or target.read_text(encoding="utf-8") != text:
-            print(f"{target} is out of date: run `python -m quadftc_pyomo.equations`",
-                  file=sys.stderr)
-            return 1
-        return 0
-    target.write_text(text, encoding="utf-8")
-    print(target)
-    return 0
+    from .docgen import write_or_check
+
+    return write_or_check(root / "docs" / "equations.md", render(root), argv,
+                          "python -m quadftc_pyomo.equations")
 
 
 if __name__ == "__main__":

@@ -102,17 +102,10 @@ def render(text: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    from .docgen import write_or_check
+
     target = Path(__file__).resolve().parent.parent / "docs" / "scenario.md"
-    old = target.read_text(encoding="utf-8")
-    new = render(old)
-    if "--check" in argv:
-        if new != old:
-            print(f"{target} is out of date: run `make docs`", file=sys.stderr)
-            return 1
-        return 0
-    target.write_text(new, encoding="utf-8")
-    print(target)
-    return 0
+    return write_or_check(target, render(target.read_text(encoding="utf-8")), argv, "make docs")
 
 
 if __name__ == "__main__":

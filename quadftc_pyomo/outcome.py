@@ -105,20 +105,25 @@ def grade(fallbacks: np.ndarray, norm_d: np.ndarray) -> tuple[Outcome, str]:
     return Outcome.COMPLETED, ""
 
 
-def exit_check(x: np.ndarray, pos_ref: np.ndarray) -> Outcome | None:
+def exit_check(x: np.ndarray, pos_ref: np.ndarray | None) -> Outcome | None:
     """Outcome that ends the run at state ``x``, or None to go on.
 
     Parameters
     ----------
     x : ndarray, shape (12,)
         State after a plant step.
-    pos_ref : ndarray, shape (3,)
-        Reference position at the same time [m].
+    pos_ref : ndarray, shape (3,), or None
+        Reference position at the same time [m]; None skips the position
+        check (the loop checks it every attitude period, where the reference
+        is evaluated anyway: a position error grows far slower than 5 m in
+        10 ms, while finiteness and tilt are checked every plant step).
     """
     if not np.isfinite(x).all():
         return Outcome.DIVERGED
     if max(abs(x[_PHI]), abs(x[_THETA])) > MAX_TILT:
         return Outcome.DIVERGED
+    if pos_ref is None:
+        return None
     dx, dy, dz = (x[S.POS] - pos_ref).tolist()
     if math.sqrt(dx * dx + dy * dy + dz * dz) > MAX_POS_ERROR:
         return Outcome.DIVERGED

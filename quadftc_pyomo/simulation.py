@@ -192,7 +192,9 @@ class ClosedLoop:
         t3 = pc()
         self._actual = self.plant.step(out.speeds_ref)
         t4 = pc()
-        stop = exit_check(self.plant.x, self.trajectory((n + 1) * self.dt).pos)
+        m = n + 1
+        ref = self.trajectory(m * self.dt).pos if self.controller.schedule.attitude_due(m) else None
+        stop = exit_check(self.plant.x, ref)
         times["sensor"] += t1 - t0
         times["controller"] += t2 - t1
         times["logging"] += t3 - t2

@@ -142,6 +142,10 @@ def test_exit_check_stops_on_each_axis(name, value):
     assert exit_check(x, np.zeros(3)) is None
     x[S.INDEX[name]] = value
     assert exit_check(x, np.zeros(3)) is Outcome.DIVERGED
+    if name != "x":  # finiteness and tilt are checked even where the position is not
+        assert exit_check(x, None) is Outcome.DIVERGED
+    else:
+        assert exit_check(x, None) is None
 
 
 def test_a_diverging_run_stops_and_keeps_its_log():

@@ -211,9 +211,15 @@ class FaultTolerantController:
         self.modes.inform(t, rotor, float(stuck_speed) ** 2)
 
     def reads_due(self) -> dict[str, bool]:
-        """Gyro readings the next :meth:`step` uses: ``{"fdi": ..., "attitude": ...}``."""
-        n = self._n
-        return {"fdi": self.schedule.fdi_due(n), "attitude": self.schedule.attitude_due(n)}
+        """Blocks that read the measurement at the next :meth:`step`.
+
+        ``{"fdi": ..., "attitude": ..., "position": ...}``: the FDI reads the body
+        rates, the attitude NMPC the angles and rates, the position controller
+        the position, velocity and yaw.
+        """
+        n, sch = self._n, self.schedule
+        return {"fdi": sch.fdi_due(n), "attitude": sch.attitude_due(n),
+                "position": sch.position_due(n)}  # fmt: skip
 
     # ------------------------------------------------------------------ steps
     def step(self, meas: Measurement) -> ControlOutput:

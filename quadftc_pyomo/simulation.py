@@ -226,7 +226,7 @@ class ClosedLoop:
         if np.all(np.isfinite(x)):
             due = self.controller.reads_due()["fdi"]
             out = self.controller.finish(self.sensor.measure(self.plant.t, x, fdi=due,
-                                                             attitude=False))  # fmt: skip
+                                                             attitude=False, position=False))
             if out is not None:
                 self.fdi_samples.append((out, self._actual))
 

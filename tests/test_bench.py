@@ -19,7 +19,7 @@ from quadftc_pyomo.bench import report as rp
 from quadftc_pyomo.bench.direct_casadi import DirectNMPC, _shift
 from quadftc_pyomo.bench.interface import PathSpec, SolvePath, StepOutcome
 from quadftc_pyomo.bench.paths import FLOOR, PATH_NAMES, make_path
-from quadftc_pyomo.bench.replay import replay
+from quadftc_pyomo.bench.replay import Record, replay
 from quadftc_pyomo.bench.sequence import problems_from_log, random_problems, split
 from quadftc_pyomo.config import (
     ControllerSettings,
@@ -39,8 +39,16 @@ SETTINGS = {"healthy": healthy_nmpc_defaults(), "fault": fault_nmpc_defaults()}
 TOL = rp.U_TOL  # scaled torques; IPOPT tol is 1e-8
 OA = (0.66 * P.Omega_max) ** 2  # paper: rotor 4 stuck at 0.66 Omega_max
 REFS = {"healthy": np.tile([0.15, -0.1, 0.05], (4, 1)), "fault": np.tile([0.1, -0.05], (4, 1))}
-CASES = ["persistent", "rebuild", "rebuild-exe", FLOOR, "do-mpc"]
+CASES = ["persistent", "rebuild", "rebuild-exe", "sqp", "rti", FLOOR, "do-mpc"]
 """Every path that runs here; rebuild-exe is rebuild through an ``ipopt`` executable."""
+
+AGREE_TOL = {"sqp": 1e-6, "rti": 5e-3}
+"""|u - u_floor| per case where not :data:`TOL`: sqp to issue 12's 1e-6; rti is one SQP
+iteration per step, not converged by design (up to 1.1e-3 measured on alpha_change,
+docs/benchmark.md), and only its cold first step is converged."""
+
+SOLVER_WORD = {"sqp": "sqpmethod", "rti": "sqpmethod"}
+"""The NLP solver named in ``info["route"]`` where it is not IPOPT."""
 
 
 def _spec(kind: str, rotor: int = 4) -> PathSpec:
@@ -86,7 +94,8 @@ def test_contract_interface(case, loop_problems):
     assert isinstance(path, SolvePath)
     assert path.name in PATH_NAMES and path.name == name.removesuffix("-exe")
     assert path.kind == kind and path.horizon == SETTINGS[kind].horizon
-    assert path.info["path"] == path.name and "ipopt" in path.info["route"].lower()
+    word = SOLVER_WORD.get(name, "ipopt")
+    assert path.info["path"] == path.name and word in path.info["route"].lower()
     if name == "rebuild-exe":
         assert path.info["route"] == "Pyomo SolverFactory('ipopt') executable"
     elif name == "rebuild":
@@ -104,7 +113,8 @@ def test_contract_agrees_with_floor_in_closed_loop(case, loop_problems):
         assert ref.ok and got.ok, (k, got.status)
         assert isinstance(got.status, str) and got.status
         assert got.u.shape == (2 if kind == "fault" else 3,)
-        np.testing.assert_allclose(got.u, ref.u, atol=TOL, err_msg=f"{name} step {k}")
+        tol = TOL if k == 0 else AGREE_TOL.get(name, TOL)  # the first step is cold: converged
+        np.testing.assert_allclose(got.u, ref.u, atol=tol, err_msg=f"{name} step {k}")
         _timing_split_ok(got)
 
 
@@ -161,6 +171,14 @@ def test_replay_cold_starts_follow_the_controller():
     replay({4: spy, 2: spy}, problems)
     assert log == ["reset", (4, 0), (4, 1), "reset", (4, 2), (4, 3), "reset", (4, 6),
                    "reset", (2, 7), (2, 8)]  # fmt: skip
+
+
+def test_switch_steps_are_the_first_after_another_model():
+    """Step 0 is no switch; a gap in the steps (another mode ran) and a rotor change are."""
+    base = random_problems(P, "fault", 1, seed=1)[0]
+    steps = [(4, 0), (4, 1), (4, 5), (4, 6), (2, 7), (2, 8)]
+    rec = Record("spy", "fault", 5, steps=[replace(base, rotor=r, step=s) for r, s in steps])
+    assert rp.switch_steps(rec).tolist() == [False, False, True, False, True, False]
 
 
 def test_replay_of_synthetic_problems_is_all_cold():
@@ -263,9 +281,21 @@ def test_quick_benchmark_writes_table(quick_table):
     )
     ran = sc[sc.n > 0]
     assert (ran.n_failed == 0).all()
-    assert (ran.max_du_vs_floor <= TOL).all(), ran[["path", "nmpc", "max_du_vs_floor"]]
+    conv = ran[ran.path != "rti"]  # rti: one iteration per step, not converged by design
+    assert (conv.max_du_vs_floor <= TOL).all(), conv[["path", "nmpc", "max_du_vs_floor"]]
     hz = df[df.section == "horizon"]
-    assert set(hz.path) == {"persistent", "direct_casadi"} and set(hz.horizon) == {5, 8}
+    assert set(hz.path) == {"persistent", "sqp", "rti", "direct_casadi"}
+    assert set(hz.horizon) == {5, 8}
+    for col in ("share_over_period", "share_over_fast_period"):
+        assert ran[col].between(0.0, 1.0).all(), col
+    assert (ran.share_over_fast_period >= ran.share_over_period).all()
+    steps = pd.read_csv(out / "timings_steps.csv")
+    for _, r in ran.iterrows():  # the worst step is the one of the largest time in the raw data
+        mine = steps[(steps.path == r.path) & (steps.nmpc == r.nmpc)]
+        assert mine.loc[mine.total_ms.idxmax(), "step"] == r.max_step, (r.path, r.nmpc)
+    fault = ran[ran.nmpc == "fault"]
+    assert np.isfinite(fault.switch_max_ms).all() and (fault.switch_max_ms <= fault.max_ms).all()
+    assert "> 2.5 ms" in md and "## SQP and RTI profile" in md
 
 
 def test_quick_benchmark_reports_in_loop_times(quick_table):

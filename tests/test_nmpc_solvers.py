@@ -1,4 +1,5 @@
-"""The two solve paths (persistent, rebuild) give the same, feasible answers."""
+"""The IPOPT solve paths (persistent, rebuild) give the same, feasible answers; every path's
+info, timing split and failure report (sqp and rti in detail: tests/test_nmpc_sqp.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,14 @@ import pytest
 from quadftc_pyomo import allocation as al
 from quadftc_pyomo.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
 from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.nmpc.solvers import FEAS_TOL, NMPCSolver, SolveTiming, make_solver, starts_cold
+from quadftc_pyomo.nmpc.solvers import (
+    FEAS_TOL,
+    PATHS,
+    NMPCSolver,
+    SolveTiming,
+    make_solver,
+    starts_cold,
+)
 from quadftc_pyomo.params import FaultAllocation, QuadParams
 
 P = QuadParams()
@@ -91,18 +99,21 @@ def test_starts_cold_rule(previous_key, key, previous_ok, cold):
     assert starts_cold(previous_key, key, previous_ok) is cold
 
 
-def test_solver_info_and_timing():
-    for s in _pair(lambda: build_healthy_model(P, healthy_nmpc_defaults())):
-        assert isinstance(s, NMPCSolver)
-        assert s.info["path"] in ("persistent", "rebuild")
-        assert "ipopt" in s.info["route"].lower()
-        assert s.info["ipopt_version"]
-        r = s.solve(np.zeros(3), np.zeros(3), np.array([0.1, 0.0, 0.0]), P.m * P.g, np.zeros(3))
-        assert r.ok
-        t = r.timing
-        assert isinstance(t, SolveTiming)
-        assert min(t.update_s, t.solve_s, t.load_s) >= 0.0
-        assert t.total_s == pytest.approx(t.update_s + t.solve_s + t.load_s, rel=1e-9)
+@pytest.mark.parametrize("path", PATHS)
+def test_solver_info_and_timing(path):
+    s = make_solver(path, P, build_healthy_model(P, healthy_nmpc_defaults()), IP)
+    assert isinstance(s, NMPCSolver)
+    assert s.info["path"] == path
+    if path in ("sqp", "rti"):  # the QP solver is recorded in summary.json
+        assert "sqpmethod" in s.info["route"] and s.info["qpsol"] in s.info["route"]
+    else:
+        assert "ipopt" in s.info["route"].lower() and s.info["ipopt_version"]
+    r = s.solve(np.zeros(3), np.zeros(3), np.array([0.1, 0.0, 0.0]), P.m * P.g, np.zeros(3))
+    assert r.ok
+    t = r.timing
+    assert isinstance(t, SolveTiming)
+    assert min(t.update_s, t.solve_s, t.load_s) >= 0.0
+    assert t.total_s == pytest.approx(t.update_s + t.solve_s + t.load_s, rel=1e-9)
 
 
 def test_unconverged_solve_is_reported():
@@ -115,8 +126,13 @@ def test_unconverged_solve_is_reported():
         assert r.status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
+def test_unknown_path_is_refused():
+    with pytest.raises(ValueError, match="solver path must be one of persistent, rebuild"):
+        make_solver("ipopt", P, build_healthy_model(P, healthy_nmpc_defaults()), IP)
+
+
 def test_infeasible_request_is_not_ok():
-    for path in ("persistent", "rebuild"):
+    for path in PATHS:
         s = make_solver(path, P, build_healthy_model(P, healthy_nmpc_defaults()), IP)
         r = s.solve(np.zeros(3), np.zeros(3), np.zeros(3), 1.5 * P.T_max, np.zeros(3))
         assert not r.ok

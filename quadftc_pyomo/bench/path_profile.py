@@ -1,4 +1,4 @@
-"""Where the ``persistent`` path spends its time (section of ``timings.md``).
+"""Where the ``persistent`` and the ``sqp``/``rti`` paths spend their time (``timings.md``).
 
 Three views of the same replay (:func:`~quadftc_pyomo.bench.replay.replay`)
 of the problem sequences:
@@ -11,6 +11,10 @@ of the problem sequences:
   (:meth:`~quadftc_pyomo.bench.direct_casadi.DirectNMPC.resolve_at_optimum`,
   0 iterations), and the cost per iteration;
 * ``cProfile``: the Python functions with the largest own time.
+
+For ``sqp`` and ``rti``, :func:`profile_sqp` splits a step into the QP
+solver, the derivative evaluations, the line search and the rest, from
+``sqpmethod``'s own statistics.
 """
 
 from __future__ import annotations
@@ -99,3 +103,48 @@ def profile_persistent(
               "call through `Function.buffer()` is C code and counts in the caller's own "
               "time):", "", "```", prof_text, "```"]  # fmt: skip
     return "\n".join(lines)
+
+
+SQP_PARTS = (("QP", ("QP",)), ("derivatives", ("nlp_jac_fg", "nlp_hess_l")),
+             ("line search", ("linesearch",)))  # fmt: skip
+"""Parts of an ``sqpmethod`` call read from its statistics (``t_wall_*`` keys)."""
+
+
+def _sqp_split_row(name: str, kind: str, paths: dict, outs: list[StepOutcome]) -> str:
+    """Mean time per step of each part of :data:`SQP_PARTS`, from the solvers' own stats."""
+    stats = [st for p in paths.values() for st in p.solver.call_stats()]
+    n = len(outs)
+    parts = {label: 1e3 * sum(st[f"t_wall_{k}"] for st in stats for k in keys) / n
+             for label, keys in SQP_PARTS}  # fmt: skip
+    total = np.mean([o.total_ms for o in outs])
+    rest = total - sum(parts.values())
+    n_qp = sum(st["n_call_QP"] for st in stats) / n
+    cells = [f"{parts[label]:.3f} ({100 * parts[label] / total:.0f} %)" for label, _ in SQP_PARTS]
+    return (f"| {name} | {kind} | {n} | {total:.3f} | " + " | ".join(cells)
+            + f" | {rest:.3f} ({100 * rest / total:.0f} %) | {n_qp:.2f} |")
+
+
+def profile_sqp(
+    seqs: dict[str, list[Problem]],
+    settings: dict[str, NMPCSettings],
+    params: QuadParams,
+    ipopt: IpoptSettings,
+    quick: bool = False,
+) -> str:
+    """Markdown text: where the ``sqp`` and ``rti`` paths spend a step, from sqpmethod's stats.
+
+    Each path is built afresh and replays the cut sequence once, so its
+    accumulated statistics (:meth:`~quadftc_pyomo.nmpc.solvers.CompiledSolver.call_stats`)
+    are those of that replay.
+    """
+    lines = ["| path | NMPC | steps | total | QP (qrqp) | derivatives (Jacobian, Hessian) | "
+             "line search | rest (sqpmethod, Python, checks) | QPs per step |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name in ("sqp", "rti"):
+        for kind, seq in seqs.items():
+            seq = seq[: QUICK_PROFILE_STEPS if quick else PROFILE_STEPS]
+            if seq:
+                paths = build_paths(name, PathSpec(params, settings[kind], ipopt, kind), seq)
+                lines.append(_sqp_split_row(name, kind, paths, replay(paths, seq)))
+    return "\n".join(lines + ["", "Times in ms, mean per step (the first call of each solver "
+                              "included), shares of the total step."])  # fmt: skip

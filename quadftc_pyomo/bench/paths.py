@@ -1,7 +1,8 @@
 """The solve paths under benchmark, built by name (:func:`make_path`).
 
-:class:`PackagePath` wraps the package's own ``persistent`` and ``rebuild``
-solvers (:mod:`quadftc_pyomo.nmpc.solvers`), which take u(-1) directly, so
+:class:`PackagePath` wraps the package's own ``persistent``, ``rebuild``,
+``sqp`` and ``rti`` solvers (:mod:`quadftc_pyomo.nmpc.solvers`), which take
+u(-1) directly, so
 the benchmark needs no hook in the NMPC package. ``rebuild`` goes through an
 ``ipopt`` executable when one is on the PATH and through casadi's IPOPT
 otherwise (its ``info["route"]`` says which). The direct CasADi floor and
@@ -25,7 +26,10 @@ from .sequence import Problem
 FLOOR = "direct_casadi"
 """Reference path for the agreement check and the floor ratio."""
 
-PATH_NAMES = ("rebuild", "persistent", "do-mpc", FLOOR)
+PACKAGE_PATHS = ("rebuild", "persistent", "sqp", "rti")
+"""The package's own solve paths (:data:`quadftc_pyomo.nmpc.solvers.PATHS`)."""
+
+PATH_NAMES = ("rebuild", "persistent", "sqp", "rti", "do-mpc", FLOOR)
 """Every path, in the order of the report."""
 
 
@@ -35,11 +39,11 @@ def with_horizon(settings: NMPCSettings, horizon: int | None) -> NMPCSettings:
 
 
 class PackagePath:
-    """The package's ``persistent`` or ``rebuild`` path on one NMPC model.
+    """One of the package's solve paths on one NMPC model.
 
     Parameters
     ----------
-    path : {"persistent", "rebuild"}
+    path : one of :data:`PACKAGE_PATHS`
     spec : PathSpec
     """
 
@@ -74,7 +78,7 @@ class PackagePath:
 
 def make_path(name: str, spec: PathSpec) -> SolvePath:
     """The path ``name`` (one of :data:`PATH_NAMES`) for the NMPC of ``spec``."""
-    if name in ("persistent", "rebuild"):
+    if name in PACKAGE_PATHS:
         return PackagePath(name, spec)
     if name == FLOOR:
         from .direct_casadi import DirectNMPC

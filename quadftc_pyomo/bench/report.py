@@ -14,9 +14,13 @@ import pandas as pd
 
 from ..paper import ATTITUDE_PERIOD_S, NMPC_MEAN_MS
 from .replay import Record
+from .sequence import previous_key
 
 PERIOD_MS = 1e3 * ATTITUDE_PERIOD_S
 """Sampling period of the attitude NMPC [ms] (:data:`quadftc_pyomo.paper.ATTITUDE_PERIOD_S`)."""
+
+FAST_PERIOD_MS = 2.5
+"""Period of a 400 Hz attitude loop, a common autopilot rate [ms] (issue 12)."""
 
 U_TOL = 1e-5
 """Accepted first-stage torque disagreement with the floor [scaled units] (IPOPT tol 1e-8)."""
@@ -24,7 +28,8 @@ U_TOL = 1e-5
 COLUMNS = [
     "section", "path", "nmpc", "horizon", "n", "n_failed", "mean_ms", "median_ms", "p95_ms",
     "p99_ms", "max_ms", "mean_iter", "ratio_to_paper", "speedup_vs_paper",
-    "ratio_to_floor_median", "share_over_period", "max_du_vs_floor", "n_du_over_tol",
+    "ratio_to_floor_median", "share_over_period", "share_over_fast_period", "max_step",
+    "switch_max_ms", "max_du_vs_floor", "n_du_over_tol",
     "update_ms_mean", "solve_ms_mean", "load_ms_mean", "in_loop_over_replay_median", "note",
 ]  # fmt: skip
 """Columns of ``timings.csv``."""
@@ -45,7 +50,22 @@ def _time_stats(t: np.ndarray, kind: str) -> dict:
         mean_ms=t.mean(), median_ms=np.median(t), p95_ms=np.percentile(t, 95),
         p99_ms=np.percentile(t, 99), max_ms=t.max(), ratio_to_paper=t.mean() / paper,
         speedup_vs_paper=paper / t.mean(), share_over_period=float((t > PERIOD_MS).mean()),
+        share_over_fast_period=float((t > FAST_PERIOD_MS).mean()),
     )  # fmt: skip
+
+
+def switch_steps(rec: Record) -> np.ndarray:
+    """Mask of the outcomes right after a mode switch or a stuck-rotor change.
+
+    Such a step follows an attitude step that solved another model (the first
+    fault step after the switch, the first healthy step after a recovery), so
+    it starts cold; the first step of a run (step 0) is not a switch.
+    """
+    prev, out = None, []
+    for pr in rec.steps:
+        out.append(pr.step > 0 and previous_key(prev, pr) != pr.key)
+        prev = pr
+    return np.array(out, dtype=bool)
 
 
 def stats_row(section: str, rec: Record, floor: Record | None, note: str = "") -> dict:
@@ -56,8 +76,11 @@ def stats_row(section: str, rec: Record, floor: Record | None, note: str = "") -
     if len(t) == 0:
         return row
     du = np.array(rec.du, dtype=float)
+    switch = switch_steps(rec)
     row.update(
         **_time_stats(t, rec.kind), mean_iter=rec.array("iterations").mean(),
+        max_step=rec.steps[int(np.argmax(t))].step,
+        switch_max_ms=float(t[switch].max()) if switch.any() else np.nan,
         max_du_vs_floor=float(np.nanmax(du)) if np.isfinite(du).any() else np.nan,
         n_du_over_tol=int((du > U_TOL).sum()),
         update_ms_mean=np.nanmean(rec.array("update_ms")),
@@ -150,8 +173,9 @@ def _fmt(v, spec: str) -> str:
     return format(v, spec)
 
 
-HEADS = ["path", "NMPC", "N", "n", "fail", "mean", "median", "p95", "p99", "max", "iter",
-         "x paper", "/ floor", f"> {PERIOD_MS:g} ms", "max du"]  # fmt: skip
+HEADS = ["path", "NMPC", "N", "n", "fail", "mean", "median", "p95", "p99", "max", "max at",
+         "switch", "iter", "x paper", "/ floor", f"> {PERIOD_MS:g} ms", f"> {FAST_PERIOD_MS:g} ms",
+         "max du"]  # fmt: skip
 """Columns of the timing tables of ``timings.md``."""
 
 
@@ -176,8 +200,11 @@ def _timing_table(sub: pd.DataFrame, title: str) -> list[str]:
     paper = ", ".join(f"{v:g} ms {k}" for k, v in NMPC_MEAN_MS.items())
     lines = [f"## {title}", "", f"Times in ms; `x paper` = paper mean ({paper}) / our mean; "
              f"`/ floor` = median / direct-CasADi median; `> {PERIOD_MS:g} ms` = share of steps "
-             f"over the sampling period ({PERIOD_MS:g} ms); `max du` = largest |u(0) - u_floor(0)| "
-             f"(scaled torques, tolerance {U_TOL:g}).", ""]  # fmt: skip
+             f"over the sampling period ({PERIOD_MS:g} ms); `> {FAST_PERIOD_MS:g} ms` = share over "
+             "the period of a 400 Hz attitude loop; `max at` = log step of the worst time; "
+             "`switch` = worst time of the steps right after a mode switch (the first fault step, "
+             "solved cold); `max du` = largest |u(0) - u_floor(0)| (scaled torques, tolerance "
+             f"{U_TOL:g}; `rti` does not converge and is not held to it).", ""]  # fmt: skip
     lines += ["| " + " | ".join(HEADS) + " |", "|" + "---|" * len(HEADS)]
     for _, r in sub.iterrows():
         if r.n == 0:
@@ -186,9 +213,11 @@ def _timing_table(sub: pd.DataFrame, title: str) -> list[str]:
             continue
         cells = [r.path, r.nmpc, str(r.horizon), str(r.n), str(r.n_failed),
                  _fmt(r.mean_ms, ".3f"), _fmt(r.median_ms, ".3f"), _fmt(r.p95_ms, ".3f"),
-                 _fmt(r.p99_ms, ".3f"), _fmt(r.max_ms, ".3f"), _fmt(r.mean_iter, ".1f"),
+                 _fmt(r.p99_ms, ".3f"), _fmt(r.max_ms, ".3f"), _fmt(r.max_step, ".0f"),
+                 _fmt(r.switch_max_ms, ".3f"), _fmt(r.mean_iter, ".1f"),
                  _fmt(r.speedup_vs_paper, ".0f"), _fmt(r.ratio_to_floor_median, ".2f"),
                  _fmt(100 * r.share_over_period, ".1f") + " %",
+                 _fmt(100 * r.share_over_fast_period, ".2f") + " %",
                  _fmt(r.max_du_vs_floor, ".1e")]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     notes = sub[sub.note.astype(str).str.len() > 0]
@@ -245,6 +274,8 @@ def markdown(df: pd.DataFrame, info: dict, extra: dict) -> str:
     lines += _split_table(df)
     if extra.get("profile"):
         lines += ["## Persistent path profile", "", extra["profile"], ""]
+    if extra.get("sqp_profile"):
+        lines += ["## SQP and RTI profile", "", extra["sqp_profile"], ""]
     if extra.get("targets"):
         lines += ["## Targets", ""] + [f"- {t}" for t in extra["targets"]] + [""]
     return "\n".join(lines)
@@ -269,4 +300,38 @@ def targets(df: pd.DataFrame) -> list[str]:
             faster = r.median_ms < d.median_ms
             out.append(f"persistent {kind} median {r.median_ms:.3f} ms vs do-mpc "
                        f"{d.median_ms:.3f} ms: {'faster' if faster else 'NOT faster'}")
+        out += _sqp_targets(sc, kind)
+    return out
+
+
+SQP_U_TOL = 1e-6
+"""Target of issue 12: sqp's first-stage torques within this of IPOPT's (scaled units)."""
+
+SQP_RATIO, RTI_RATIO, SQP_FAST_SHARE = 0.3, 0.2, 1e-3
+"""Targets of issue 12: median / persistent median of sqp and rti; sqp's share over 2.5 ms."""
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
+def _sqp_targets(sc: pd.DataFrame, kind: str) -> list[str]:
+    """Issue 12's targets for ``sqp`` and ``rti`` (scenario horizons, same run)."""
+    out = []
+    pers = sc.loc[("persistent", kind)].median_ms
+    if ("sqp", kind) in sc.index:
+        q = sc.loc[("sqp", kind)]
+        ratio = q.median_ms / pers
+        out.append(f"sqp {kind}: median / persistent = {ratio:.2f} (<= {SQP_RATIO}: "
+                   f"{_met(ratio <= SQP_RATIO)}); max |u - u_ipopt| = {q.max_du_vs_floor:.1e} "
+                   f"(<= {SQP_U_TOL:g} on every step: {_met(q.max_du_vs_floor <= SQP_U_TOL)}); "
+                   f"{100 * q.share_over_fast_period:.2f} % of steps over {FAST_PERIOD_MS:g} ms "
+                   f"(<= {100 * SQP_FAST_SHARE:g} %: "
+                   f"{_met(q.share_over_fast_period <= SQP_FAST_SHARE)})")  # fmt: skip
+    if ("rti", kind) in sc.index:
+        q = sc.loc[("rti", kind)]
+        ratio = q.median_ms / pers
+        out.append(f"rti {kind}: median / persistent = {ratio:.2f} (<= {RTI_RATIO}: "
+                   f"{_met(ratio <= RTI_RATIO)}); max |u - u_ipopt| = {q.max_du_vs_floor:.1e} "
+                   "(not converged by design)")  # fmt: skip
     return out

@@ -2,10 +2,11 @@
 
 Steps of :func:`run_benchmark`: run the scenario once in closed loop
 (persistent path) and rebuild its NMPC problems (:mod:`.sequence`); replay
-them with every path at the scenario's horizons and with the persistent path
-and the floor at other horizons (:mod:`.replay`); profile the persistent path
-(:mod:`.path_profile`); write ``timings.csv``, ``timings_steps.csv``,
-``timings.md`` (:mod:`.report`) and two figures (:mod:`.plots`).
+them with every path at the scenario's horizons and with the persistent,
+sqp and rti paths and the floor at other horizons (:mod:`.replay`); profile
+the persistent and the sqp paths (:mod:`.path_profile`); write
+``timings.csv``, ``timings_steps.csv``, ``timings.md`` (:mod:`.report`) and
+two figures (:mod:`.plots`).
 """
 
 from __future__ import annotations
@@ -28,14 +29,14 @@ from .replay import ROUNDS, Record, run_sequence
 from .sequence import KINDS, Problem, problems_from_log, split
 
 HORIZONS = (5, 8, 10, 20, 40)
-"""Horizons of the scaling runs (both NMPCs, persistent and direct CasADi)."""
+"""Horizons of the scaling runs (both NMPCs, :data:`HORIZON_PATHS`)."""
 
 QUICK_STEPS = 6
 """Problems per NMPC in ``--quick`` mode (tests)."""
 
 QUICK_HORIZONS = (5, 8)
 
-HORIZON_PATHS = ("persistent", FLOOR)
+HORIZON_PATHS = ("persistent", "sqp", "rti", FLOOR)
 DOMPC_MISSING = "skipped: do-mpc is not installed (`pip install -e '.[bench]'`, or `make timings`)"
 
 
@@ -128,7 +129,7 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False,
         ``table`` (DataFrame of timings.csv), ``files`` (written paths).
     """
     from .dompc_nlp import dompc_version
-    from .path_profile import profile_persistent
+    from .path_profile import profile_persistent, profile_sqp
 
     params = QuadParams()
     rounds = 1 if quick else ROUNDS
@@ -141,16 +142,17 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False,
     rows, records = _scenario_rows(run, seqs, paths, params, rounds, echo)
     rows += _horizon_rows(run, seqs, QUICK_HORIZONS if quick else HORIZONS, params, rounds,
                           echo)  # fmt: skip
-    echo("bench: profiling the persistent path ...")
+    echo("bench: profiling the persistent and sqp paths ...")
     settings = {k: run.settings(k) for k in KINDS}
     profile = profile_persistent(seqs, settings, params, run.controller.ipopt, quick=quick)
+    sqp_profile = profile_sqp(seqs, settings, params, run.controller.ipopt, quick=quick)
     df = rp.table(rows)
     extra = {
         "command": "python -m quadftc_pyomo bench --scenario "
                    f"{scenario_path} --out {out}" + (" --quick" if quick else ""),
         "scenario": scenario_path, "quick": quick, "rounds": rounds,
         "n_healthy": len(seqs["healthy"]), "n_fault": len(seqs["fault"]),
-        "profile": profile, "targets": rp.targets(df),
+        "profile": profile, "sqp_profile": sqp_profile, "targets": rp.targets(df),
     }  # fmt: skip
     md = rp.markdown(df, rp.machine_info(), extra)
     files = _write(out, df, records, md)

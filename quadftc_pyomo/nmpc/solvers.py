@@ -1,19 +1,18 @@
-"""The two solve paths of the attitude NMPCs, on the same Pyomo models.
+"""The solve paths of the attitude NMPCs, on the same Pyomo models.
 
 ``persistent``
     The model is compiled once into a CasADi SX NLP (:mod:`.casadi_compile`)
     and one ``casadi.nlpsol('ipopt')`` is created. A step writes numbers into
     the parameter vector and warm-starts primal and dual values from the
     previous solution shifted by one stage. Pyomo objects are not touched.
-``rebuild`` (the paper's way)
-    A step writes the mutable Params and the shifted previous solution into
-    the Pyomo model, writes it through Pyomo's NL writer and solves it with
-    IPOPT: the ``ipopt`` executable through ``SolverFactory`` if one is found,
-    otherwise casadi's IPOPT on the same NL file read by
-    ``casadi.NlpBuilder.import_nl``. The solution is loaded into the Pyomo Vars.
+``sqp``, ``rti`` (:mod:`.sqp`)
+    The same compiled NLP and warm start, solved by CasADi's ``sqpmethod``:
+    to convergence (``sqp``) or by one SQP iteration per step (``rti``).
+``rebuild`` (the paper's way, :mod:`.rebuild`)
+    Pyomo NL writer + IPOPT every step.
 
-Both return a :class:`SolveResult`; the status and the feasibility of the
-returned point are checked on every solve (D6 of docs/nmpc.md). Both satisfy
+All return a :class:`SolveResult`; the status and the feasibility of the
+returned point are checked on every solve (D6 of docs/nmpc.md). All satisfy
 :class:`NMPCSolver`; :func:`starts_cold` is the one rule for when a solver
 must forget its warm start (used by the controller and the benchmark replay).
 """
@@ -22,7 +21,6 @@ from __future__ import annotations
 
 import glob
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from typing import Literal, Protocol, runtime_checkable
@@ -33,7 +31,7 @@ import pyomo.environ as pyo
 
 from ..config import IpoptSettings
 from ..params import QuadParams
-from .casadi_compile import compile_model
+from .casadi_compile import CompiledNLP, compile_model
 from .model import rollout_guess
 
 FEAS_TOL = 1e-6
@@ -68,6 +66,11 @@ def starts_cold(previous_key: ModelKey | None, key: ModelKey, previous_ok: bool)
     return previous_key is None or previous_key != key or not previous_ok
 
 
+def accepted(converged: bool, one_iteration: bool, violation: float) -> bool:
+    """The rule of :attr:`SolveResult.ok`: a finished solve whose point is feasible (D6)."""
+    return (converged or one_iteration) and violation <= FEAS_TOL
+
+
 @dataclass(frozen=True)
 class SolveTiming:
     """Wall time of one NMPC step [s], split as the two paths share it.
@@ -90,9 +93,10 @@ class SolveResult:
     Attributes
     ----------
     converged : bool
-        IPOPT returned an accepted status (:data:`ACCEPTED`).
+        The solver reached its own stopping test (IPOPT: :data:`ACCEPTED`;
+        ``sqp``: ``sqpmethod`` succeeded).
     status : str
-        IPOPT's return status or the error met.
+        The solver's return status or the error met.
     iterations : int
     u : ndarray, shape (n_controlled,)
         First-stage scaled torques u(0) (meaningless unless ``converged``).
@@ -101,6 +105,9 @@ class SolveResult:
     violation : float
         Largest constraint or bound violation of the returned point (scaled).
     timing : SolveTiming
+    one_iteration : bool
+        ``rti`` only: the one SQP iteration of the step was done (not converged,
+        by design); ``ok`` then judges the feasibility of the returned point.
     """
 
     converged: bool
@@ -110,11 +117,12 @@ class SolveResult:
     u_psi: float | None
     violation: float
     timing: SolveTiming
+    one_iteration: bool = False
 
     @property
     def ok(self) -> bool:
-        """Converged and checked feasible to :data:`FEAS_TOL`."""
-        return self.converged and self.violation <= FEAS_TOL
+        """Converged (``rti``: iteration done) and checked feasible to :data:`FEAS_TOL`."""
+        return accepted(self.converged, self.one_iteration, self.violation)
 
 
 @runtime_checkable
@@ -165,16 +173,6 @@ def ipopt_options(ipopt: IpoptSettings, warm: bool) -> dict:
     return opts
 
 
-def _dotted(version) -> str:
-    """``(3, 14, 19, 0)`` -> ``"3.14.19"``; anything else as text."""
-    if isinstance(version, tuple) and version and all(isinstance(v, int) for v in version):
-        parts = list(version)
-        while len(parts) > 3 and parts[-1] == 0:
-            parts.pop()
-        return ".".join(map(str, parts))
-    return str(version)
-
-
 def bind_buffers(fn: ca.Function, ins: dict, outs: dict) -> tuple:
     """Bind numpy arrays to the inputs and outputs of ``fn`` by name.
 
@@ -198,14 +196,14 @@ def casadi_ipopt_info() -> dict:
             "casadi_version": ca.__version__}  # fmt: skip
 
 
-def _violation(g, lbg, ubg, x, lbx, ubx) -> float:
+def bound_violation(g, lbg, ubg, x, lbx, ubx) -> float:
     """Largest violation of ``lbg <= g <= ubg`` and ``lbx <= x <= ubx``."""
     v = np.concatenate((lbg - g, g - ubg, lbx - x, x - ubx))
     v = v[np.isfinite(v)]
     return float(max(0.0, v.max())) if v.size else 0.0
 
 
-class _Base:
+class SolverBase:
     """State shared by both paths: the model, the step values, the warm start."""
 
     def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
@@ -219,23 +217,21 @@ class _Base:
         return rollout_guess(self.params, self.model, eta, omega, u_prev, T_r, Omega_alpha_sq)
 
 
-class PersistentSolver(_Base):
-    """Compiled CasADi NLP, created once, warm-started every step.
+class CompiledSolver(SolverBase):
+    """A compiled CasADi NLP solved by a cold and a warm ``nlpsol``, called on bound arrays.
 
     The solvers are called through ``casadi.Function.buffer()`` on numpy arrays
     allocated once: no DM is created per step (the DM conversions of a keyword
-    call cost ~0.3 ms per step, a third of the whole step).
+    call cost ~0.3 ms per step, a third of the whole step). A warm step starts
+    from the previous primal-dual solution shifted one stage (last kept), a
+    cold one from the rollout guess with zero multipliers. Subclasses give the
+    two solvers (:meth:`_solvers`) and read their statistics (:meth:`_judge`).
     """
 
     def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
         super().__init__(params, model, ipopt)
         c = compile_model(model)
         self.compiled = c
-        base = {"print_time": False, "error_on_fail": False, "calc_lam_p": True}
-        warm = ca.nlpsol(f"{model.name}_persistent", "ipopt", c.nlp,
-                         {**base, "ipopt": ipopt_options(ipopt, warm=True)})  # fmt: skip
-        cold = ca.nlpsol(f"{model.name}_cold", "ipopt", c.nlp,
-                         {**base, "ipopt": ipopt_options(ipopt, warm=False)})  # fmt: skip
         nx, ng = len(c.vars), len(c.cons)
         # inputs x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0 and outputs, bound once
         self._x0, self._p = np.zeros(nx), c.p_values()
@@ -247,7 +243,7 @@ class PersistentSolver(_Base):
                "ubg": c.ubg, "lam_x0": self._lam_x0, "lam_g0": self._lam_g0}  # fmt: skip
         outs = {"x": self._x, "f": self._f, "g": self._g, "lam_x": self._lam_x,
                 "lam_g": self._lam_g, "lam_p": self._lam_p}  # fmt: skip
-        self._fns = [(fn, *bind_buffers(fn, ins, outs)) for fn in (cold, warm)]
+        self._fns = [bind_buffers(fn, ins, outs) for fn in self._solvers(c)]
         xi, pi = c.x_index, c.p_index
         self._pi = (pi["eta_meas"], pi["omega_meas"], pi["eta_ref"], pi["T_r"], pi["u_prev"])
         self._pi_alpha = pi.get("Omega_alpha_sq")
@@ -259,16 +255,21 @@ class PersistentSolver(_Base):
         self._gx = np.zeros(ng + nx)
         self._has_warm = False
         self.last_x: np.ndarray | None = None
-        self.info = {"path": "persistent", "route": "casadi.nlpsol(ipopt) on a compiled SX NLP",
-                     **casadi_ipopt_info()}  # fmt: skip
+
+    def _solvers(self, c: CompiledNLP) -> tuple[ca.Function, ca.Function]:
+        """The cold and the warm solver of the compiled NLP ``c``."""
+        raise NotImplementedError
+
+    def _judge(self, stats: dict, warm: bool) -> tuple[bool, bool, str]:
+        """``(converged, one_iteration, status)`` from the solver's statistics."""
+        raise NotImplementedError
 
     def reset(self) -> None:
         """Forget the warm start; the next solve starts from a rollout guess."""
         self._has_warm = False
 
-    def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
-        """One NMPC step; see :class:`SolveResult`. Arguments in scaled torque units."""
-        t0 = time.perf_counter()
+    def _prepare(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq) -> bool:
+        """Write the step's parameters and initial point; True if warm-started."""
         p = self._p
         ie, iw, ir, iT, iu = self._pi
         p[ie] = eta
@@ -286,32 +287,57 @@ class PersistentSolver(_Base):
             np.take(self._lam_g, c.shift_g, out=self._lam_g0)
             x0[self._x_eta0] = eta
             x0[self._x_omega0] = omega
-            _, buf, run = self._fns[1]
-        else:
-            for name, val in self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq).items():
-                x0[c.x_index[name]] = val
-            _, buf, run = self._fns[0]
+            return True
+        for name, val in self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq).items():
+            x0[c.x_index[name]] = val
+        self._lam_x0[:] = 0.0
+        self._lam_g0[:] = 0.0
+        return False
+
+    def _violation(self, one_iteration: bool = False) -> float:
+        """Largest violation of the returned point's constraints and bounds (scaled).
+
+        ``one_iteration``: the point of an unconverged ``rti`` step (:mod:`.sqp`).
+        """
+        gx = self._gx
+        ng = len(self._g)
+        gx[:ng] = self._g
+        gx[ng:] = self._x
+        return float(max(0.0, np.max(self._lo - gx), np.max(gx - self._hi)))
+
+    def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
+        """One NMPC step; see :class:`SolveResult`. Arguments in scaled torque units."""
+        t0 = time.perf_counter()
+        warm = self._prepare(eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq)
+        buf, run = self._fns[1 if warm else 0]
         t1 = time.perf_counter()
         run()
         stats = buf.stats()
         t2 = time.perf_counter()
-        status = stats["return_status"]
-        converged = status in ACCEPTED
-        x = self._x
-        if converged:
-            gx = self._gx
-            ng = len(self._g)
-            gx[:ng] = self._g
-            gx[ng:] = x
-            viol = float(max(0.0, np.max(self._lo - gx), np.max(gx - self._hi)))
-        else:
-            viol = np.inf
-        self._has_warm = converged and viol <= FEAS_TOL
-        self.last_x = x
+        converged, one_iteration, status = self._judge(stats, warm)
+        viol = self._violation(one_iteration) if converged or one_iteration else np.inf
+        self._has_warm = accepted(converged, one_iteration, viol)
+        x = self.last_x = self._x
         u_psi = float(x[self._x_upsi0]) if self.fault else None
         t3 = time.perf_counter()
-        return SolveResult(converged, status, int(stats["iter_count"]), x[self._x_u0], u_psi,
-                           viol, SolveTiming(t1 - t0, t2 - t1, t3 - t2, t3 - t0))  # fmt: skip
+        return SolveResult(converged, status, int(stats["iter_count"]), x[self._x_u0], u_psi, viol,
+                           SolveTiming(t1 - t0, t2 - t1, t3 - t2, t3 - t0),
+                           one_iteration)  # fmt: skip
+
+    def call_stats(self) -> list[dict]:
+        """Statistics of the cold and the warm solver, accumulated over their calls.
+
+        A ``Function.buffer()`` keeps its memory, so ``n_call_*`` and ``t_wall_*``
+        add up over every call since it was bound (profiling, :mod:`..bench`).
+        A solver not called yet is left out.
+        """
+        out = []
+        for buf, _ in self._fns:
+            try:
+                out.append(dict(buf.stats()))
+            except RuntimeError:  # "No stats available": never called
+                continue
+        return out
 
     def load_into_model(self) -> None:
         """Copy the last solution into the Pyomo Vars (optional, slow)."""
@@ -320,157 +346,42 @@ class PersistentSolver(_Base):
                 v.set_value(float(val), skip_validation=True)
 
 
-class RebuildSolver(_Base):
-    """Pyomo NL writer + IPOPT every step (the paper's way)."""
+class PersistentSolver(CompiledSolver):
+    """Compiled CasADi NLP solved by IPOPT (``persistent``), warm-started every step."""
 
     def __init__(self, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings):
         super().__init__(params, model, ipopt)
-        self._exe = pyo.SolverFactory("ipopt")
-        self.use_exe = bool(self._exe.available(exception_flag=False))
-        self._tmp = tempfile.TemporaryDirectory(prefix="quadftc_nl_")
-        self._nl = os.path.join(self._tmp.name, "nmpc.nl")
-        self._has_warm = False
-        stage = {id(model.K), id(model.Kin)}
-        self._stage_vars = [
-            v for v in model.component_objects(pyo.Var)
-            if id(next(iter(v.index_set().subsets()))) in stage
-        ]  # fmt: skip
-        if self.use_exe:
-            exe = self._exe.executable()
-            self.info = {"path": "rebuild", "route": "Pyomo SolverFactory('ipopt') executable",
-                         "ipopt_path": str(exe), "ipopt_version": _dotted(self._exe.version())}
-        else:
-            self.info = {"path": "rebuild",
-                         "route": "Pyomo NL writer + casadi.NlpBuilder.import_nl + "
-                                  "casadi.nlpsol(ipopt)", **casadi_ipopt_info()}  # fmt: skip
+        self.info = {"path": "persistent", "route": "casadi.nlpsol(ipopt) on a compiled SX NLP",
+                     **casadi_ipopt_info()}  # fmt: skip
 
-    def reset(self) -> None:
-        """Forget the warm start; the next solve starts from a rollout guess."""
-        self._has_warm = False
+    def _solvers(self, c: CompiledNLP) -> tuple[ca.Function, ca.Function]:
+        base = {"print_time": False, "error_on_fail": False, "calc_lam_p": True}
+        name, ip = self.model.name, self.ipopt
+        return tuple(ca.nlpsol(f"{name}_{tag}", "ipopt", c.nlp,
+                               {**base, "ipopt": ipopt_options(ip, warm=tag == "persistent")})
+                     for tag in ("cold", "persistent"))  # fmt: skip
 
-    def _set_params(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq) -> None:
-        m = self.model
-        for a in m.A:
-            m.eta_meas[a] = float(eta[a])
-            m.omega_meas[a] = float(omega[a])
-        for c in m.C:
-            m.eta_ref[c] = float(eta_ref[c])
-            m.u_prev[c] = float(u_prev[c])
-        m.T_r = float(T_r)
-        if self.fault:
-            m.Omega_alpha_sq = float(Omega_alpha_sq)
-
-    def _set_guess(self, eta, omega, u_prev, T_r, Omega_alpha_sq) -> None:
-        m = self.model
-        if self._has_warm:  # shift the previous solution one stage, last kept
-            for comp in self._stage_vars:
-                keys = sorted(comp.keys(), key=lambda k: k if isinstance(k, tuple) else (k,))
-                for k in keys:
-                    t = k if isinstance(k, tuple) else (k,)
-                    nxt = (t[0] + 1,) + t[1:]
-                    src = nxt if len(t) > 1 else nxt[0]
-                    if src in comp:
-                        comp[k].set_value(comp[src].value, skip_validation=True)
-            for a in m.A:
-                m.eta[0, a].set_value(float(eta[a]), skip_validation=True)
-                m.omega[0, a].set_value(float(omega[a]), skip_validation=True)
-            return
-        guess = self._guess(eta, omega, u_prev, T_r, Omega_alpha_sq)
-        for name, arr in guess.items():
-            comp = getattr(m, name)
-            for k in comp:
-                comp[k].set_value(float(arr[k]), skip_validation=True)
-
-    def solve(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq=0.0) -> SolveResult:
-        """One NMPC step; see :class:`SolveResult`. Arguments in scaled torque units."""
-        t0 = time.perf_counter()
-        self._set_params(eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq)
-        self._set_guess(eta, omega, u_prev, T_r, Omega_alpha_sq)
-        if self.use_exe:
-            converged, status, iters, viol, times = self._solve_exe(t0)
-        else:
-            converged, status, iters, viol, times = self._solve_casadi(t0)
-        t1, t2 = times
-        m = self.model
-        self._has_warm = converged and viol <= FEAS_TOL
-        u = np.array([m.u[0, c].value for c in m.C], dtype=float)
-        u_psi = float(m.u_psi[0].value) if self.fault else None
-        t3 = time.perf_counter()
-        return SolveResult(converged, status, iters, u, u_psi, viol,
-                           SolveTiming(t1 - t0, t2 - t1, t3 - t2, t3 - t0))  # fmt: skip
-
-    def _solve_casadi(self, t0: float):
-        from pyomo.repn.plugins.nl_writer import NLWriter
-
-        with open(self._nl, "w") as ostream:
-            info = NLWriter().write(
-                self.model, ostream, symbolic_solver_labels=False, linear_presolve=False,
-                scale_model=False, export_defined_variables=False,
-                skip_trivial_constraints=False,
-            )  # fmt: skip
-        t1 = time.perf_counter()
-        nl = ca.NlpBuilder()
-        nl.import_nl(self._nl, {})
-        nlp = {"x": ca.vertcat(*nl.x), "f": nl.f, "g": ca.vertcat(*nl.g)}
-        opts = {"ipopt": ipopt_options(self.ipopt, warm=False), "print_time": False,
-                "error_on_fail": False}  # fmt: skip
-        solver = ca.nlpsol("nmpc_rebuild", "ipopt", nlp, opts)
-        lbx, ubx = np.array(nl.x_lb, float), np.array(nl.x_ub, float)
-        lbg, ubg = np.array(nl.g_lb, float), np.array(nl.g_ub, float)
-        sol = solver(x0=nl.x_init, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        stats = solver.stats()
-        t2 = time.perf_counter()
+    def _judge(self, stats: dict, warm: bool) -> tuple[bool, bool, str]:
         status = stats["return_status"]
-        converged = status in ACCEPTED
-        x = sol["x"].full().ravel()
-        g = sol["g"].full().ravel()
-        for v, val in zip(info.variables, x, strict=True):  # NL writer's column order
-            v.set_value(float(val), skip_validation=True)
-        viol = _violation(g, lbg, ubg, x, lbx, ubx) if converged else np.inf
-        return converged, status, int(stats["iter_count"]), viol, (t1, t2)
+        return status in ACCEPTED, False, status
 
-    def _solve_exe(self, t0: float):
-        from pyomo.opt import TerminationCondition as TC
 
-        t1 = time.perf_counter()
-        # no warmstart=: the NL file carries the Vars' values as the initial point, and
-        # Pyomo's IPOPT plugin passes unknown keywords on to the NL writer, which rejects them
-        res = self._exe.solve(
-            self.model, load_solutions=False, tee=False,
-            options=ipopt_options(self.ipopt, warm=False),
-        )  # fmt: skip
-        t2 = time.perf_counter()
-        tc = res.solver.termination_condition
-        converged = tc in (TC.optimal, TC.locallyOptimal)
-        status = str(tc)
-        if converged:
-            self.model.solutions.load_from(res)
-        viol = self._pyomo_violation() if converged else np.inf
-        iters = int(getattr(res.solver, "iterations", -1) or -1)
-        return converged, status, iters, viol, (t1, t2)
-
-    def _pyomo_violation(self) -> float:
-        worst = 0.0
-        for c in self.model.component_data_objects(pyo.Constraint, active=True):
-            body = pyo.value(c.body)
-            if c.lb is not None:
-                worst = max(worst, c.lb - body)
-            if c.ub is not None:
-                worst = max(worst, body - c.ub)
-        for v in self.model.component_data_objects(pyo.Var):
-            if v.lb is not None:
-                worst = max(worst, v.lb - v.value)
-            if v.ub is not None:
-                worst = max(worst, v.value - v.ub)
-        return float(worst)
+PATHS = ("persistent", "rebuild", "sqp", "rti")
+"""Solve paths :func:`make_solver` builds."""
 
 
 def make_solver(
     path: str, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings
 ) -> NMPCSolver:
-    """The solve path ``"persistent"`` or ``"rebuild"`` for ``model``."""
+    """The solve path ``path`` (one of :data:`PATHS`) for ``model``."""
     if path == "persistent":
         return PersistentSolver(params, model, ipopt)
     if path == "rebuild":
+        from .rebuild import RebuildSolver
+
         return RebuildSolver(params, model, ipopt)
-    raise ValueError(f"solver path must be 'persistent' or 'rebuild', got {path!r}")
+    if path in ("sqp", "rti"):
+        from .sqp import RtiSolver, SqpSolver
+
+        return (SqpSolver if path == "sqp" else RtiSolver)(params, model, ipopt)
+    raise ValueError(f"solver path must be one of {', '.join(PATHS)}; got {path!r}")

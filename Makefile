@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 PYTEST_ARGS ?=
 
-.PHONY: all venv test test-all lint reproduce figures claims timings diagnose validate docs clean help
+.PHONY: all venv test test-all lint reproduce figures claims timings diagnose validate docs campaign clean help
 
 help:
 	@echo "make reproduce  - run the paper's scenario and regenerate results/ (figures, claims.md)"
@@ -16,6 +16,7 @@ help:
 	@echo "make docs       - regenerate the generated tables of docs/"
 	@echo "make timings    - solver-timing benchmark (results/timings.md)"
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
+	@echo "make campaign   - fault campaign campaigns/stuck_grid.yaml (results/campaigns/stuck_grid/)"
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -55,5 +56,26 @@ $(BENCH_STAMP): $(STAMP)
 timings: $(BENCH_STAMP)
 	$(PY) -m quadftc_pyomo bench --scenario scenarios/alpha_change.yaml --out results
 
+# re-running resumes: finished cases are kept (docs/campaign.md)
+campaign: $(STAMP)
+	$(PY) -m quadftc_pyomo campaign campaigns/stuck_grid.yaml --out results/campaigns/stuck_grid \
+		--compare-workers 40
+
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
+
+# ---- mutation testing (issue 13): not for CI, about an hour; writes results/mutation.md
+MUT_STAMP := $(VENV)/.installed-mutation
+MUT_DIR   := build/mutation
+MUT_TREE  := quadftc_pyomo tests scenarios examples docs results README.md Makefile pyproject.toml
+
+$(MUT_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,mutation]'
+	touch $(MUT_STAMP)
+
+.PHONY: mutants
+mutants: $(MUT_STAMP)
+	mkdir -p $(MUT_DIR)
+	tar --exclude=__pycache__ -cf - $(MUT_TREE) | tar -xf - -C $(MUT_DIR)
+	cd $(MUT_DIR) && $(CURDIR)/$(VENV)/bin/mutmut run --max-children 2
+	$(PY) -m tests.support.mutation_report $(MUT_DIR) results/mutation.md

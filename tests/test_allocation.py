@@ -11,13 +11,16 @@ RNG = np.random.default_rng(20261213)
 
 
 def _random_feasible_fault_input(fa, rng):
-    """Random rotor speeds in the box, with rotor i at a random alpha."""
-    while True:
-        alpha = rng.uniform(0.3, 0.95)
-        sq = rng.uniform(0.05, 0.95, size=4) * P.Omega_max_sq
-        sq[fa.i - 1] = (alpha * P.Omega_max) ** 2
-        u = P.M @ sq
-        return u[0], u[1:3], sq[fa.i - 1], sq, u[3]
+    """Random rotor speeds in the box, with rotor i at a random alpha.
+
+    Feasible by construction (every speed in [0, Omega_max]), so its (T, tau2) lies in
+    S_i(T_r) of (25): the tests check that it does.
+    """
+    alpha = rng.uniform(0.3, 0.95)
+    sq = rng.uniform(0.05, 0.95, size=4) * P.Omega_max_sq
+    sq[fa.i - 1] = (alpha * P.Omega_max) ** 2
+    u = P.M @ sq
+    return u[0], u[1:3], sq[fa.i - 1], sq, u[3]
 
 
 def test_healthy_speed_calculator_inverts_M():
@@ -42,6 +45,9 @@ def test_proposition_1_for_every_rotor(i):
         yaw = al.uncontrolled_yaw_torque(fa, T, tau2, oa_sq)
         assert yaw == pytest.approx(u[3], rel=1e-9, abs=1e-16)
         assert yaw == pytest.approx(yaw_true, rel=1e-9, abs=1e-16)
+        # speeds in the box: the torques lie in (25), with a margin of the drawn speeds
+        A, c = al.fault_feasible_set(P, fa, T, oa_sq)
+        assert np.all(A @ tau2 <= c - 0.04 * P.Omega_max_sq)
 
 
 def test_yaw_formula_without_factor_4_would_fail():

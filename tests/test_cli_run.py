@@ -22,6 +22,20 @@ def _cli(*args, cwd=ROOT):
     )
 
 
+def _plotted_share(png: Path) -> float:
+    """Share of coloured pixels of a figure: its data lines (axes, ticks and text are grey).
+
+    A figure without data (empty axes, a blank canvas, a file that is not an image)
+    gives 0 or fails to load; one plotted line across an axis gives about 2e-3.
+    """
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    rgb = mpimg.imread(png)[..., :3]
+    assert rgb.shape[0] > 300 and rgb.shape[1] > 300, rgb.shape
+    return float(np.mean(rgb.max(axis=-1) - rgb.min(axis=-1) > 0.2))
+
+
 def test_run_on_a_bad_file_exits_2_with_a_message(tmp_path):
     bad = tmp_path / "typo.yaml"
     bad.write_text("name: typo\nduraton: 4.0\n")
@@ -69,7 +83,7 @@ def test_run_writes_every_output_file(tmp_path):
     assert {"pyomo", "casadi", "numpy", "git_revision", "solver"} <= set(manifest)
     for fig in ("fig3_rotor_speeds", "fig4_residuals", "fig5_torques", "fig6_position",
                 "fig7_nmpc_time"):
-        assert (out / f"{fig}.png").stat().st_size > 1000
+        assert _plotted_share(out / f"{fig}.png") > 1e-3, fig
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
 
 

@@ -44,6 +44,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_cli(args)
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from .campaign.command import campaign_cli
+
+    return campaign_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the package's command line."""
     parser = argparse.ArgumentParser(
@@ -81,6 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results")
     p.add_argument("--quick", action="store_true", help="short sequence, for tests")
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("campaign", help="run a fault campaign (docs/campaign.md)")
+    from .campaign.command import add_arguments
+
+    add_arguments(p)
+    p.set_defaults(func=_cmd_campaign)
     return parser
 
 

@@ -1,0 +1,25 @@
+# Where does the paper's FTC work? Every rotor stuck at every value, at three
+# moments of the flight, against both baselines (issue 10, docs/campaign.md).
+# 4 rotors x 21 stuck values x 3 fault times x 3 baselines = 756 cases.
+name: stuck_grid
+description: >-
+  Rotor 1-4 stuck at alpha = 0.00..1.00 (step 0.05) at 1.1 s, 2.5 s or 3.6 s of the paper
+  trajectory; the paper's FTC, no FTC (FDI observes only) and the oracle (fault known at onset).
+base:
+  name: stuck_grid
+  duration: 5.1               # [s] replaced per case: fault time + duration_after_fault
+  trajectory: {kind: paper}   # docs/trajectory.md: x, y moving until 2.2 s, z until 3.4 s
+# Each case ends 1.5 s after its fault: the detection takes ~10 ms (paper), the
+# reconfigured loop settles or is lost well within 1 s (the position poles sit at
+# -2 rad/s, so 1.5 s is three time constants); nothing later changes the answer,
+# and it keeps `make campaign` under 10 minutes on 2 cores.
+duration_after_fault: 1.5
+timeout_s: 300                # [s] a case that hangs is stopped and recorded as failed
+axes:
+  rotor: [1, 2, 3, 4]
+  alpha: {start: 0.0, stop: 1.0, step: 0.05}
+  fault_time:
+    - 1.1   # during the manoeuvre: x and y at their largest speed (x step mid-point at 1.1 s)
+    - 2.5   # the paper's fault time: z decelerating hardest (peak at 2.46 s), docs/trajectory.md
+    - 3.6   # at rest: every step of the trajectory has ended (z at 3.4 s): hover demand only
+  baseline: [paper, no_ftc, oracle]

@@ -1,0 +1,218 @@
+"""``report.md``, ``results.csv`` and the figures of a campaign, built from its rows.
+
+Figures (PNG, in the campaign folder):
+
+* ``heatmap_<metric>.png``: rotor x alpha, one panel per fault time (columns)
+  and baseline (rows), for the tracking RMS after the fault, the detection
+  delay and loss of control; the analytic feasibility range of each rotor is
+  drawn as a bracket on its row once :mod:`quadftc_pyomo.feasibility` exists;
+* ``baselines.png``: the paper's FTC against ``no_ftc`` and ``oracle`` per alpha.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..atomic import atomic_savefig, atomic_write_text
+from .analysis import CLASSES, classify, disagreements
+from .cases import expand
+from .spec import BASELINES
+
+HEATMAPS = (
+    ("rms_after_fault_m", "tracking RMS after the fault [cm]", 100.0, "viridis"),
+    ("delay_s", "detection delay [ms]", 1000.0, "magma"),
+    ("loss_of_control", "loss of control (1 = lost)", 1.0, "Reds"),
+)
+"""(column, title, scale, colour map) of each heatmap figure."""
+
+
+def _grid(rows: pd.DataFrame, column: str, scale: float) -> tuple[np.ndarray, list, list]:
+    """rotor x alpha matrix of ``column`` (mean over any other axis)."""
+    rotors = sorted(rows["rotor"].dropna().unique())
+    alphas = sorted(rows["alpha"].dropna().unique(), key=float)
+    vals = pd.to_numeric(rows[column].astype("float64", errors="ignore"), errors="coerce")
+    table = (rows.assign(_v=vals * scale).pivot_table(index="rotor", columns="alpha",
+                                                      values="_v", aggfunc="mean"))  # fmt: skip
+    return table.reindex(index=rotors, columns=alphas).to_numpy(float), rotors, alphas
+
+
+def _bracket(ax, feas: pd.DataFrame | None, rotors: list, alphas: list) -> None:
+    """The analytic alpha range of each rotor row, as a white bracket."""
+    if feas is None or not len(feas) or feas["alpha_lo"].isna().all():
+        return
+    step = float(alphas[1]) - float(alphas[0]) if len(alphas) > 1 else 1.0
+    for i, rotor in enumerate(rotors):
+        sub = feas[feas["rotor"] == rotor].dropna(subset=["alpha_lo"])
+        if not len(sub):
+            continue
+        lo, hi = float(sub["alpha_lo"].iloc[0]), float(sub["alpha_hi"].iloc[0])
+        x0 = (lo - float(alphas[0])) / step
+        x1 = (hi - float(alphas[0])) / step
+        ax.plot([x0, x0, x1, x1], [i + 0.35, i + 0.45, i + 0.45, i + 0.35], color="white", lw=1.5)
+
+
+def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str, path: Path):
+    """One figure: panels per baseline (rows) and fault time (columns)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    bases = [b for b in BASELINES if b in set(rows["baseline"])]
+    times = sorted(rows["t_fault"].dropna().unique())
+    fig, axes = plt.subplots(len(bases), len(times), figsize=(4.2 * len(times), 1.9 * len(bases)
+                                                              + 0.6), squeeze=False)  # fmt: skip
+    finite = pd.to_numeric(rows[column], errors="coerce") * scale
+    vmax = float(np.nanmax(finite)) if finite.notna().any() else 1.0
+    for i, b in enumerate(bases):
+        for j, t in enumerate(times):
+            ax = axes[i][j]
+            sub = rows[(rows["baseline"] == b) & (rows["t_fault"] == t)]
+            grid, rotors, alphas = _grid(sub, column, scale)
+            im = ax.imshow(grid, aspect="auto", cmap=cmap, vmin=0.0, vmax=vmax or 1.0,
+                           origin="lower", interpolation="nearest")  # fmt: skip
+            _bracket(ax, sub if "alpha_lo" in sub else None, rotors, alphas)
+            ax.set_yticks(range(len(rotors)), [f"rotor {int(r)}" for r in rotors], fontsize=7)
+            ticks = range(0, len(alphas), max(1, len(alphas) // 5))
+            ax.set_xticks(list(ticks), [f"{float(alphas[k]):.2f}" for k in ticks], fontsize=7)
+            ax.set_title(f"{b}, fault at {t:g} s", fontsize=8)
+            if i == len(bases) - 1:
+                ax.set_xlabel("stuck value alpha", fontsize=7)
+    fig.colorbar(im, ax=axes, shrink=0.8, label=title)
+    fig.suptitle(f"{title}; grey: undefined (not detected, or crashed)", fontsize=9)
+    atomic_savefig(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def baselines_plot(rows: pd.DataFrame, path: Path) -> Path:
+    """Share of cases that lost control, and median tracking RMS, per alpha and baseline."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.4))
+    for b in BASELINES:
+        sub = rows[rows["baseline"] == b]
+        if not len(sub):
+            continue
+        g = sub.assign(lost=sub["loss_of_control"].fillna(False).astype(float)).groupby("alpha")
+        a1.plot(g["lost"].mean(), marker=".", label=b)
+        a2.semilogy(100 * g["rms_after_fault_m"].median(), marker=".", label=b)
+    a1.set(xlabel="stuck value alpha", ylabel="share of cases that lost control",
+           title="loss of control (all rotors and fault times)")
+    a2.set(xlabel="stuck value alpha", ylabel="median tracking RMS after the fault [cm]",
+           title="tracking")
+    a1.legend()
+    fig.tight_layout()
+    atomic_savefig(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _table(df: pd.DataFrame) -> str:
+    """A DataFrame as a Markdown table (no extra dependency)."""
+    cols = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + " --- |" * len(cols)]
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(_cell(v) for v in r.tolist()) + " |")
+    return "\n".join(lines)
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return "" if np.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _scenarios(campaign) -> dict:
+    cases, _ = expand(campaign)
+    return {c.hash: c.scenario for c in cases}
+
+
+def write_report(campaign, run, out: str | Path) -> Path:
+    """Write ``results.csv``, the figures and ``report.md`` of a campaign; returns report.md."""
+    out = Path(out)
+    rows = run.rows.copy()
+    scenarios = _scenarios(campaign)
+    classes = classify(rows, scenarios)
+    if classes is not None:
+        rows = rows.merge(classes, on="hash", how="left")
+    rows.to_csv(out / "results.csv", index=False)
+    figs = [heatmap(rows, *spec, out / f"heatmap_{spec[0]}.png") for spec in HEATMAPS
+            if spec[0] in rows]
+    figs.append(baselines_plot(rows, out / "baselines.png"))
+    beta = float(next(iter(scenarios.values()))["fdi"]["beta"]) if scenarios else 0.01
+    text = render(campaign, run, rows, classes is not None, beta, figs, out)
+    return atomic_write_text(out / "report.md", text)
+
+
+def _outcomes(rows: pd.DataFrame) -> pd.DataFrame:
+    lost = rows["loss_of_control"].fillna(False).astype(bool)
+    g = rows.assign(lost=lost).groupby("baseline")
+    table = g["outcome"].value_counts().unstack(fill_value=0)
+    table["lost control"] = g["lost"].sum()
+    table["median RMS after fault [cm]"] = 100 * g["rms_after_fault_m"].median()
+    return table.reset_index()
+
+
+def _timing(run, out: Path) -> list[str]:
+    rows = run.rows
+    lines = [f"- this call: {run.n_run} cases run in {run.wall_s:.1f} s wall "
+             f"({run.n_done_before} found in the store)"]
+    if len(rows):
+        lines.append(f"- per case (worker wall time, model building included): mean "
+                     f"{rows['wall_s'].mean():.2f} s, max {rows['wall_s'].max():.2f} s; "
+                     f"sum {rows['wall_s'].sum():.0f} s")
+    sp = out / "speedup.json"
+    if sp.exists():
+        t = json.loads(sp.read_text())
+        n = t["workers"]
+        lines.append(f"- speed-up, {t['cases']} cases spread over the campaign, measured in "
+                     f"this run: {t['wall_s_1']:.1f} s with 1 worker, {t[f'wall_s_{n}']:.1f} s "
+                     f"with {n} workers: {t['speedup']:.2f}x")
+    return lines
+
+
+def _analysis(rows: pd.DataFrame, beta: float) -> list[str]:
+    counts = rows[rows["baseline"] == "paper"]["fault_class"].value_counts()
+    lines = ["Classes of the `paper` cases: " + ", ".join(
+        f"{c} {int(counts.get(c, 0))}" for c in CLASSES) + ".", ""]
+    harmless = rows[(rows["fault_class"] == "harmless") & (rows["baseline"] == "paper")]
+    quiet = int((~harmless["detected"].fillna(False).astype(bool)).sum())
+    lines.append(f"Harmless faults (stuck near the speed the rotor had anyway): {len(harmless)}; "
+                 f"{quiet} of them not detected -- not detected, not needed, not a miss.")
+    dis = disagreements(rows, beta)
+    rec = dis[dis["fault_class"] == "recoverable"]
+    lines += ["", f"**Recoverable (and not harmless) cases where the paper's FTC fails to "
+                  f"isolate the right rotor or loses control: {len(rec)}**; unknown cause: "
+                  f"{int((dis['cause'] == 'unknown').sum())}.", ""]
+    if len(dis):
+        cols = ["hash", "rotor", "alpha", "t_fault", "fault_class", "cause"]
+        lines.append(_table(dis[cols]))
+    return lines
+
+
+def render(campaign, run, rows: pd.DataFrame, analysed: bool, beta: float, figs, out) -> str:
+    """The text of ``report.md``."""
+    parts = [f"# Campaign {campaign.name}", "", campaign.description, "",
+             f"Source: `{campaign.source}`; {len(rows)} of {run.n_cases} cases have a row; "
+             f"{run.n_crashed} crashed. Rows: `rows.jsonl` (also `results.csv`); columns and "
+             "the definition of loss of control: docs/campaign.md.", ""]
+    if run.n_skipped:
+        parts += [f"{run.n_skipped} `oracle` cases skipped: the scenario schema has no "
+                  "`fdi.mode` yet.", ""]
+    parts += ["## Outcomes per baseline", "", _table(_outcomes(rows)), "",
+              "## Time", "", *_timing(run, Path(out)), "", "## Simulation against analysis", ""]
+    if analysed:
+        parts += _analysis(rows, beta)
+    else:
+        parts.append("The feasibility analysis (quadftc_pyomo/feasibility.py) is not "
+                     "available yet: no boundary, classes or disagreements.")
+    parts += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figs]
+    return "\n".join(parts) + "\n"

@@ -289,10 +289,12 @@ def test_quick_benchmark_writes_table(quick_table):
     for col in ("share_over_period", "share_over_fast_period"):
         assert ran[col].between(0.0, 1.0).all(), col
     assert (ran.share_over_fast_period >= ran.share_over_period).all()
+    assert ran.share_cpu_over_fast_period.between(0.0, 1.0).all()
     steps = pd.read_csv(out / "timings_steps.csv")
     for _, r in ran.iterrows():  # the worst step is the one of the largest time in the raw data
         mine = steps[(steps.path == r.path) & (steps.nmpc == r.nmpc)]
         assert mine.loc[mine.total_ms.idxmax(), "step"] == r.max_step, (r.path, r.nmpc)
+        assert (mine.cpu_ms > 0).all() and (mine.cpu_ms <= mine.total_ms + 0.1).all()
     fault = ran[ran.nmpc == "fault"]
     assert np.isfinite(fault.switch_max_ms).all() and (fault.switch_max_ms <= fault.max_ms).all()
     assert "> 2.5 ms" in md and "## SQP and RTI profile" in md

@@ -91,6 +91,10 @@ class StepOutcome:
     update_ms, solve_ms, load_ms : float
         The path's own split [ms]: parameters and warm start; the solver call;
         reading (and checking) the solution.
+    cpu_ms : float
+        CPU time of this thread during ``solve`` [ms], set by the replay
+        (NaN until then): the wall time less the time the machine gave to
+        other processes.
     """
 
     ok: bool
@@ -101,6 +105,7 @@ class StepOutcome:
     update_ms: float
     solve_ms: float
     load_ms: float
+    cpu_ms: float = float("nan")
 
 
 @runtime_checkable

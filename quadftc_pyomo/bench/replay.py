@@ -18,6 +18,7 @@ solver creation are not timed.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -59,6 +60,8 @@ class Record:
 def replay(paths: Mapping[int, SolvePath], problems: list[Problem]) -> list[StepOutcome]:
     """Solve ``problems`` in order, cold where the controller starts cold.
 
+    Each outcome gets the thread's CPU time of its solve (``cpu_ms``).
+
     Parameters
     ----------
     paths : mapping
@@ -74,7 +77,9 @@ def replay(paths: Mapping[int, SolvePath], problems: list[Problem]) -> list[Step
         path = paths[pr.rotor]
         if starts_cold(previous_key(prev, pr), pr.key, prev_ok):
             path.reset()
+        c0 = time.thread_time()
         out = path.solve(pr)
+        out = replace(out, cpu_ms=1e3 * (time.thread_time() - c0))
         outs.append(out)
         prev, prev_ok = pr, out.ok
     return outs

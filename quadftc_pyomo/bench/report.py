@@ -28,7 +28,8 @@ U_TOL = 1e-5
 COLUMNS = [
     "section", "path", "nmpc", "horizon", "n", "n_failed", "mean_ms", "median_ms", "p95_ms",
     "p99_ms", "max_ms", "mean_iter", "ratio_to_paper", "speedup_vs_paper",
-    "ratio_to_floor_median", "share_over_period", "share_over_fast_period", "max_step",
+    "ratio_to_floor_median", "share_over_period", "share_over_fast_period",
+    "share_cpu_over_fast_period", "max_step",
     "switch_max_ms", "max_du_vs_floor", "n_du_over_tol",
     "update_ms_mean", "solve_ms_mean", "load_ms_mean", "in_loop_over_replay_median", "note",
 ]  # fmt: skip
@@ -80,6 +81,7 @@ def stats_row(section: str, rec: Record, floor: Record | None, note: str = "") -
     row.update(
         **_time_stats(t, rec.kind), mean_iter=rec.array("iterations").mean(),
         max_step=rec.steps[int(np.argmax(t))].step,
+        share_cpu_over_fast_period=float((rec.array("cpu_ms") > FAST_PERIOD_MS).mean()),
         switch_max_ms=float(t[switch].max()) if switch.any() else np.nan,
         max_du_vs_floor=float(np.nanmax(du)) if np.isfinite(du).any() else np.nan,
         n_du_over_tol=int((du > U_TOL).sum()),
@@ -132,7 +134,7 @@ def steps_frame(records: list[Record]) -> pd.DataFrame:
                         "step": pr.step,
                         "t": pr.t, "ok": o.ok, "iterations": o.iterations,
                         "total_ms": o.total_ms, "update_ms": o.update_ms,
-                        "solve_ms": o.solve_ms, "load_ms": o.load_ms,
+                        "solve_ms": o.solve_ms, "load_ms": o.load_ms, "cpu_ms": o.cpu_ms,
                         "du_vs_floor": du})  # fmt: skip
     return pd.DataFrame(out)
 
@@ -175,7 +177,7 @@ def _fmt(v, spec: str) -> str:
 
 HEADS = ["path", "NMPC", "N", "n", "fail", "mean", "median", "p95", "p99", "max", "max at",
          "switch", "iter", "x paper", "/ floor", f"> {PERIOD_MS:g} ms", f"> {FAST_PERIOD_MS:g} ms",
-         "max du"]  # fmt: skip
+         f"CPU > {FAST_PERIOD_MS:g} ms", "max du"]  # fmt: skip
 """Columns of the timing tables of ``timings.md``."""
 
 
@@ -201,7 +203,9 @@ def _timing_table(sub: pd.DataFrame, title: str) -> list[str]:
     lines = [f"## {title}", "", f"Times in ms; `x paper` = paper mean ({paper}) / our mean; "
              f"`/ floor` = median / direct-CasADi median; `> {PERIOD_MS:g} ms` = share of steps "
              f"over the sampling period ({PERIOD_MS:g} ms); `> {FAST_PERIOD_MS:g} ms` = share over "
-             "the period of a 400 Hz attitude loop; `max at` = log step of the worst time; "
+             "the period of a 400 Hz attitude loop; `CPU > 2.5 ms` = the same for the thread's CPU "
+             "time of the solve (without the time the machine gave to other processes); "
+             "`max at` = log step of the worst time; "
              "`switch` = worst time of the steps right after a mode switch (the first fault step, "
              "solved cold); `max du` = largest |u(0) - u_floor(0)| (scaled torques, tolerance "
              f"{U_TOL:g}; `rti` does not converge and is not held to it).", ""]  # fmt: skip
@@ -218,6 +222,7 @@ def _timing_table(sub: pd.DataFrame, title: str) -> list[str]:
                  _fmt(r.speedup_vs_paper, ".0f"), _fmt(r.ratio_to_floor_median, ".2f"),
                  _fmt(100 * r.share_over_period, ".1f") + " %",
                  _fmt(100 * r.share_over_fast_period, ".2f") + " %",
+                 _fmt(100 * r.share_cpu_over_fast_period, ".2f") + " %",
                  _fmt(r.max_du_vs_floor, ".1e")]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     notes = sub[sub.note.astype(str).str.len() > 0]
@@ -327,7 +332,9 @@ def _sqp_targets(sc: pd.DataFrame, kind: str) -> list[str]:
                    f"(<= {SQP_U_TOL:g} on every step: {_met(q.max_du_vs_floor <= SQP_U_TOL)}); "
                    f"{100 * q.share_over_fast_period:.2f} % of steps over {FAST_PERIOD_MS:g} ms "
                    f"(<= {100 * SQP_FAST_SHARE:g} %: "
-                   f"{_met(q.share_over_fast_period <= SQP_FAST_SHARE)})")  # fmt: skip
+                   f"{_met(q.share_over_fast_period <= SQP_FAST_SHARE)}; in CPU time "
+                   f"{100 * q.share_cpu_over_fast_period:.2f} %: "
+                   f"{_met(q.share_cpu_over_fast_period <= SQP_FAST_SHARE)})")  # fmt: skip
     if ("rti", kind) in sc.index:
         q = sc.loc[("rti", kind)]
         ratio = q.median_ms / pers

@@ -7,23 +7,24 @@ start from the previous solution shifted one stage
 
 ``sqp``
     ``sqpmethod`` with the exact Hessian of the Lagrangian, line search, and
-    the QP solver :data:`QPSOL`, iterated to :data:`SQP_TOL`. The tolerance was
-    chosen by measurement (docs/nmpc.md, D16): ``tol_pr = tol_du = 1e-8``
-    puts the first-stage torques within 3e-10 of IPOPT's (``tol`` 1e-8) on
-    every step of ``alpha_change``; 1e-6 left 1.2e-6. Accepted when
-    ``sqpmethod`` reports success and the point is feasible to FEAS_TOL.
+    the QP solver :data:`QPSOL`, iterated to :data:`SQP_TOL`. The tolerance
+    was chosen by measurement (docs/nmpc.md, "Solve paths sqp and rti"):
+    ``tol_pr = tol_du = 1e-8`` puts the first-stage torques within 3e-10 of
+    IPOPT's (``tol`` 1e-8) on every step of ``alpha_change``; 1e-6 left
+    1.2e-6. Accepted when ``sqpmethod`` reports success and the point is
+    feasible to FEAS_TOL.
 ``rti`` (real-time iteration)
     One SQP iteration per step (full step, no line search) from the shifted
-    previous solution, not converged by design: its status says so. The
-    one iteration solves a QP whose linear constraints -- the torque sets
-    (20)/(25), the yaw torque (26), the initial conditions and the bounds
-    (D13), the linear rows of the prediction -- hold at its solution, so
-    ``ok`` judges the returned point on exactly those rows (to FEAS_TOL);
-    the nonlinear rows of the prediction (18) (found by
-    ``casadi.which_depends``) keep a defect of second order in the step,
-    which is reported (:attr:`RtiSolver.last_defect`) and not checked. A cold step (first step,
-    mode switch, after a failure) is solved by the converged ``sqp`` instead,
-    so every RTI sequence starts from an optimum.
+    previous solution, not converged by design: its status says so. The one
+    iteration solves a QP whose linear constraints -- the torque sets
+    (20)/(25), the yaw torque (26), the initial conditions, the bounds (D13)
+    and the linear rows of the prediction -- hold at its solution, so ``ok``
+    judges the returned point on exactly those rows (to FEAS_TOL); the
+    nonlinear rows of the prediction (18) (found by ``casadi.which_depends``)
+    keep a defect of second order in the step, which is reported
+    (:attr:`RtiSolver.last_defect`) and not checked. A cold step (first
+    step, mode switch, after a failure) is solved by the converged ``sqp``
+    instead, so every RTI sequence starts from an optimum.
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ from .solvers import CompiledSolver
 QPSOL = "qrqp"
 """QP solver of ``sqpmethod``, chosen by measurement among those the casadi wheel ships.
 
-Replaying alpha_change (docs/nmpc.md, D16), median per step relative to the
-persistent IPOPT path, healthy / fault: qrqp 0.22 / 0.19 and no failure;
+Replaying alpha_change (docs/nmpc.md, "Solve paths sqp and rti"), median per
+step relative to the persistent IPOPT path, healthy / fault: qrqp 0.22 / 0.19 and no failure;
 piqp 0.34 / 0.33; qpOASES 0.93 / 4.0 with failures; DAQP, HiGHS, ProxQP,
 OSQP and ipqp fail on most steps or are several times slower; HPIPM needs
 the OCP structure and does not take the NLP as it is.

@@ -9,21 +9,23 @@ Each YAML key is declared once, in its field's metadata (``key(...)``): type,
 allowed range, sanity bound, unit, doc and source of the default. Validation,
 ``config.yaml`` and the key tables of docs/scenario.md are derived from it
 (:mod:`quadftc_pyomo.schema`); the real special cases are explicit below:
-axis-keyed weights and gains, ``eps_max`` given in degrees, the hover check of
-``T_max_ratio``, the rates' integer multiples, ``hold`` and the fault order.
+axis-keyed weights and gains, ``eps_max`` given in degrees, the hover checks of
+the vehicle and of ``T_max_ratio``, the rates' integer multiples, ``hold``, the
+fault and waypoint order, and ``fdi.enabled`` (replaced by ``fdi.mode``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
+from .params import QuadParams
 from .schema import (
     Also,
     Bound,
     Choice,
-    Flag,
     Integer,
     Items,
     Key,
@@ -40,7 +42,8 @@ from .schema import (
 )
 
 SolverPath = Literal["persistent", "rebuild"]
-TrajectoryKind = Literal["paper", "hover"]
+TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemniscate"]
+FDIMode = Literal["paper", "observe", "oracle"]  # issue 10: the FTC, FDI off, the fault known
 InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
 HOLD = "hold"
 """Fault value meaning: stuck at the rotor's actual speed at fault time."""
@@ -56,6 +59,7 @@ WEIGHT_BOUND = Bound(None, 1e6, "sanity bound: weights act on scaled variables o
 GAIN_BOUND = Bound(None, 1e6, "sanity bound: poles of 1000 rad/s and beyond")
 NOISE_BOUND = Bound(None, 10.0, "sanity bound: 570 deg/s per sample")
 POSITION_BOUND = Bound(-1e4, 1e4, "sanity bound: 10 km from the origin")
+TIME_BOUND = Bound(None, 1e4, "sanity bound: far beyond the longest run (600 s)")
 
 
 def _degrees(rad: float) -> float:
@@ -168,20 +172,66 @@ class IpoptSettings:
         Integer(0, 12), doc="IPOPT's range", source="silent"))
 
 
-def hover_thrust_ratio() -> float:
-    """m g / (4 K_T Omega_max^2) of the paper's vehicle (~0.449)."""
-    from .params import QuadParams
-
-    p = QuadParams()
-    return p.m * p.g / p.T_max
+def _vehicle_key(unit: str, bound: Bound, doc: str) -> dict:
+    return key(Number(0.0, lo_open=True, unit=unit, bound=bound), unit=unit, doc=doc,
+               source="paper Sec. 4 (QuadParams)")
 
 
-def _above_hover(ratio: float) -> str | None:
-    hover = hover_thrust_ratio()
+_MASS_BOUND = Bound(1e-4, 1e3, "sanity bound: 0.1 g to 1 t")
+_INERTIA_BOUND = Bound(1e-10, 1e3, "sanity bound: a 1 g chip to a 1 t airframe")
+_COEF_BOUND = Bound(1e-24, 1.0, "sanity bound: rpm-unit coefficients, the paper's are ~1e-10")
+
+
+@dataclass(frozen=True)
+class VehicleSettings:
+    """The quadcopter flown: the constants of :class:`~quadftc_pyomo.params.QuadParams`.
+
+    Defaults are the paper's Sec. 4 values, taken from ``QuadParams`` (declared there once).
+    """
+
+    m: float = field(default=QuadParams.m, metadata=_vehicle_key("kg", _MASS_BOUND, "mass"))
+    Jx: float = field(default=QuadParams.Jx, metadata=_vehicle_key(
+        "kg m^2", _INERTIA_BOUND, "inertia about the body x axis (roll)"))
+    Jy: float = field(default=QuadParams.Jy, metadata=_vehicle_key(
+        "kg m^2", _INERTIA_BOUND, "inertia about the body y axis (pitch)"))
+    Jz: float = field(default=QuadParams.Jz, metadata=_vehicle_key(
+        "kg m^2", _INERTIA_BOUND, "inertia about the body z axis (yaw)"))
+    L: float = field(default=QuadParams.L, metadata=_vehicle_key(
+        "m", Bound(1e-3, 10.0, "sanity bound: 1 mm to 10 m"), "arm length"))
+    K_T: float = field(default=QuadParams.K_T, metadata=_vehicle_key(
+        "N/rpm^2", _COEF_BOUND, "thrust coefficient of (5)"))
+    b: float = field(default=QuadParams.b, metadata=_vehicle_key(
+        "N m/rpm^2", _COEF_BOUND, "drag (yaw) coefficient of (6)"))
+    Omega_max: float = field(default=QuadParams.Omega_max, metadata=_vehicle_key(
+        "rpm", Bound(1.0, 1e6, "sanity bound: 1 rpm to 1e6 rpm"), "maximum rotor speed (7)"))
+    g: float = field(default=QuadParams.g, metadata=key(
+        Number(0.0, lo_open=True, unit="m/s^2", bound=Bound(0.1, 100.0, "sanity bound: 0.01 to "
+                                                             "10 Earth gravities")),
+        unit="m/s^2", doc="gravity", source="QuadParams (paper: not given)"))
+
+    def params(self) -> QuadParams:
+        """These constants as :class:`~quadftc_pyomo.params.QuadParams`."""
+        return QuadParams(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
+
+    @property
+    def hover_ratio(self) -> float:
+        """m g / (4 K_T Omega_max^2): the share of the largest thrust that holds altitude."""
+        return self.m * self.g / (4.0 * self.K_T * self.Omega_max**2)
+
+
+def _can_hover(v: VehicleSettings) -> tuple[str, str] | None:
+    if v.hover_ratio < 1.0:
+        return None
+    return "", (f"the vehicle cannot hover: m g / (4 K_T Omega_max^2) = {v.hover_ratio:.4g} "
+                ">= 1 (all four rotors at Omega_max lift less than its weight)")
+
+
+def _above_hover(ratio: float, ctx: Any) -> str | None:
+    hover = ctx["vehicle"].hover_ratio
     if ratio > hover:
         return None
     return (f"must be in ({hover:.4f}, 1]: above the hover thrust m g / (4 K_T Omega_max^2) = "
-            f"{hover:.4f} of the paper's vehicle, or it cannot hold altitude; got {ratio:g}")
+            f"{hover:.4f} of the vehicle, or it cannot hold altitude; got {ratio:g}")
 
 
 _GAIN = PerAxis(Number(0.0, lo_open=True, bound=GAIN_BOUND), axes=POSITION_AXES)
@@ -201,7 +251,8 @@ class PositionGains:
         doc="limit on |phi_r|, |theta_r| of (17); stored as `eps_max` in rad"))
     T_max_ratio: float = field(default=0.9, metadata=key(
         Number(0.0, 1.0, lo_open=True), source="documented choice",
-        also=Also(_above_hover, "above the hover thrust ratio 0.4490"),
+        also=Also(_above_hover, "above the vehicle's hover thrust ratio m g / (4 K_T "
+                                "Omega_max^2), 0.4490 for the paper's vehicle"),
         doc="T_max of (17) / (4 K_T Omega_max^2)"))
     inversion: InversionRate = field(default="position", metadata=key(
         Choice.of(InversionRate), source="the paper",
@@ -226,21 +277,35 @@ class ControllerSettings:
         Section(PositionGains), doc="FL position controller (17)"))
 
 
+def _enabled_replaced(value: Any) -> str:
+    same = {True: "paper", False: "observe"}
+    hint = (f"write `mode: {same[value]}` for `enabled: {str(value).lower()}`"
+            if isinstance(value, bool) else "`enabled: true` is `mode: paper`, "
+            "`enabled: false` is `mode: observe`")
+    return f"replaced by `fdi.mode` (schema version 2): {hint}"
+
+
 @dataclass(frozen=True)
 class FDISettings:
-    """FDI module (29)-(43)."""
+    """FDI module (29)-(43) and what its decisions do (issue 10: the baselines)."""
 
-    enabled: bool = field(default=True, metadata=key(Flag()))
+    mode: FDIMode = field(default="paper", metadata=key(
+        Choice.of(FDIMode), source="the paper",
+        doc="`paper`: the FDI switches the mode (the FTC); `observe`: the FDI runs and is logged "
+            "but never switches (no FTC); `oracle`: the fault known exactly at its onset"))
     beta: float = field(default=1e-2, metadata=key(  # [-] threshold ratio of (42)
         Number(0.0, 1.0, lo_open=True, hi_open=True), doc="threshold ratio of (42)",
         source="paper Sec. 4: beta = 1e-2"))
 
 
-def _after(prev: FaultEvent, cur: FaultEvent, prev_key: str) -> tuple[str, str] | None:
-    if cur.t > prev.t:
-        return None
-    return "t", (f"fault times must increase strictly; {cur.t:g} s is not after "
-                 f"{prev_key}.t = {prev.t:g} s")
+def _increasing(noun: str):
+    """Pair check of :class:`~quadftc_pyomo.schema.Items`: the items' ``t`` increase strictly."""
+    def after(prev: Any, cur: Any, prev_key: str) -> tuple[str, str] | None:
+        if cur.t > prev.t:
+            return None
+        return "t", (f"{noun} times must increase strictly; {cur.t:g} s is not after "
+                     f"{prev_key}.t = {prev.t:g} s")
+    return after
 
 
 @dataclass(frozen=True)
@@ -261,11 +326,63 @@ class FaultEvent:
         doc="stuck speed alpha Omega_max (9); `hold`: stuck at its actual speed at time `t`"))
 
 
-TRAJECTORY_PARAMS = {
+_METRES = Number(unit="m", bound=POSITION_BOUND)
+_POINT = Vector(POSITION_AXES, _METRES, unit="m")
+_SECONDS = Number(0.0, unit="s", bound=TIME_BOUND)
+_LENGTH = Number(0.0, lo_open=True, unit="s", bound=Bound(1e-3, 1e4, "sanity bound: 1 ms to "
+                                                          "far beyond the longest run"))
+
+
+@dataclass(frozen=True)
+class StepMove:
+    """One rest-to-rest septic smooth step of ``D`` m along ``axis`` over [t0, t0 + T]."""
+
+    axis: str = field(metadata=key(Choice(POSITION_AXES), doc="the axis moved"))
+    t0: float = field(metadata=key(_SECONDS, unit="s", doc="start of the move"))
+    T: float = field(metadata=key(_LENGTH, unit="s", doc="length of the move"))
+    D: float = field(metadata=key(_METRES, unit="m", doc="displacement"))
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """The reference passes through ``position`` at time ``t``."""
+
+    t: float = field(metadata=key(_SECONDS, unit="s", doc="time of passage"))
+    position: tuple[float, float, float] = field(metadata=key(_POINT, unit="m"))
+
+
+def _periodic(size: str, size_doc: str, turn: str) -> dict[str, Key]:
+    """Keys of a closed path flown ``turns`` times with a smooth ramp in and out (circle...)."""
+    return {
+        "centre": Key(Vector(("x", "y"), _METRES, unit="m"), unit="m", required=True,
+                      doc="horizontal centre"),
+        "height": Key(_METRES, unit="m", value=1.0, doc="altitude z of the path"),
+        size: Key(Number(0.0, lo_open=True, unit="m", bound=POSITION_BOUND), unit="m",
+                  required=True, doc=size_doc),
+        "period": Key(_LENGTH, unit="s", required=True, doc=f"time of one {turn} at full speed"),
+        "turns": Key(Number(0.0, lo_open=True, bound=Bound(None, 1e4, "sanity bound")),
+                     value=1.0, doc=f"{turn}s flown, ramps included; then at rest at the start"),
+        "ramp": Key(_LENGTH, unit="s", value=1.0,
+                    doc="ramp-in (and -out) time of the phase rate: starts and ends at rest"),
+    }
+
+
+TRAJECTORY_PARAMS: dict[str, dict[str, Key]] = {
     "paper": {},
-    "hover": {"position": Key(Vector(POSITION_AXES, Number(unit="m", bound=POSITION_BOUND),
-                                     unit="m"), unit="m",
-                              required=True, doc="the position held")},
+    "hover": {"position": Key(_POINT, unit="m", required=True, doc="the position held")},
+    "steps": {
+        "start": Key(_POINT, unit="m", required=True, doc="position at t = 0, at rest"),
+        "moves": Key(Items(Section(StepMove), "moves"), value=(),
+                     doc="septic smooth steps, summed per axis"),
+    },
+    "waypoints": {
+        "points": Key(Items(Section(Waypoint), "waypoints", pair=_increasing("waypoint"),
+                            least=2), required=True,
+                      doc="at least 2; at rest at the first and the last; septic legs (C3)"),
+    },
+    "circle": _periodic("radius", "radius; starts at centre + (radius, 0)", "lap"),
+    "lemniscate": _periodic("size", "half-width a of the figure eight (x = a sin, "
+                            "y = a/2 sin 2); starts at the centre", "figure eight"),
 }
 """The ``params`` keys of each trajectory kind (docs/trajectory.md)."""
 
@@ -276,7 +393,8 @@ class TrajectorySettings:
 
     kind: TrajectoryKind = field(default="paper", metadata=key(
         Choice.of(TrajectoryKind), source="paper Sec. 4: a feasible smooth trajectory",
-        doc="`paper`: smooth path between hover points; `hover`: a fixed position"))
+        doc="`paper`: the paper's scenario; `hover`, `steps`, `waypoints`, `circle`, "
+            "`lemniscate`: see docs/trajectory.md"))
     params: dict = field(default_factory=dict, metadata=key(
         Variant("kind", TRAJECTORY_PARAMS), doc="keys by kind"))
 
@@ -301,15 +419,18 @@ class Scenario:
         Number(0.0, MAX_DURATION, lo_open=True, unit="s"), unit="s",
         doc="length of the run", source="the paper's runs are 4 s"))
     description: str = field(default="", metadata=key(Text()))
+    vehicle: VehicleSettings = field(default_factory=VehicleSettings, metadata=key(
+        Section(VehicleSettings, check=_can_hover), doc="the quadcopter flown"))
     rates: Rates = field(default_factory=Rates, metadata=key(
         Section(Rates, check=integer_multiples), doc="multi-rate loop"))
     trajectory: TrajectorySettings = field(default_factory=TrajectorySettings, metadata=key(
         Section(TrajectorySettings), doc="reference trajectory"))
     controller: ControllerSettings = field(default_factory=ControllerSettings, metadata=key(
         Section(ControllerSettings)))
-    fdi: FDISettings = field(default_factory=FDISettings, metadata=key(Section(FDISettings)))
+    fdi: FDISettings = field(default_factory=FDISettings, metadata=key(
+        Section(FDISettings, replaced={"enabled": _enabled_replaced})))
     faults: tuple[FaultEvent, ...] = field(default=(), metadata=key(
-        Items(Section(FaultEvent), "events", pair=_after), doc="stuck-rotor events"))
+        Items(Section(FaultEvent), "events", pair=_increasing("fault")), doc="stuck-rotor events"))
     noise: NoiseSettings = field(default_factory=NoiseSettings, metadata=key(
         Section(NoiseSettings), doc="measurement model"))
     source: str = field(default="", compare=False)  # file it was read from, for messages

@@ -135,7 +135,7 @@ class FaultTolerantController:
     controller : ControllerSettings
         NMPC horizons and weights, solve path, IPOPT options, position gains.
     fdi : FDISettings
-        ``enabled`` (False: the FDI only observes, the mode stays healthy) and ``beta``.
+        ``mode`` (``observe``: the FDI only observes, the mode stays healthy) and ``beta``.
     rates : Rates
         Plant (call) rate and the rates of the position, attitude and FDI blocks.
     trajectory : callable
@@ -162,7 +162,7 @@ class FaultTolerantController:
         self.oracle = bool(oracle)
         self.schedule = Schedule.from_rates(rates)
         self.trajectory = trajectory
-        self.fdi_enabled = bool(fdi.enabled) and not self.oracle
+        self.fdi_enabled = fdi.mode == "paper" and not self.oracle
         self._reinvert = controller.position.inversion == "attitude"  # D14
         self.position = PositionController(params, controller.position)
         self.attitude = AttitudeController(params, controller)
@@ -183,10 +183,11 @@ class FaultTolerantController:
     @classmethod
     def from_scenario(cls, scenario: Scenario, params: QuadParams | None = None,
                       omega0: np.ndarray | None = None) -> FaultTolerantController:  # fmt: skip
-        """The controller a scenario describes, with the scenario's reference trajectory."""
+        """The controller a scenario describes: its vehicle (unless ``params``), its
+        reference trajectory, and the oracle baseline when ``fdi.mode`` is ``oracle``."""
         traj = make_trajectory(scenario.trajectory, scenario.duration)
-        return cls(params or QuadParams(), scenario.controller, scenario.fdi, scenario.rates,
-                   traj, omega0)  # fmt: skip
+        return cls(params or scenario.vehicle.params(), scenario.controller, scenario.fdi,
+                   scenario.rates, traj, omega0, oracle=scenario.fdi.mode == "oracle")
 
     # ------------------------------------------------------------------ state
     @property

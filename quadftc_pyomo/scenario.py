@@ -31,8 +31,9 @@ from .schema import Also, Checker, Integer, Key, Section, int_text, yaml12
 __all__ = ["load_scenario", "scenario_from_dict", "scenario_to_dict", "dump_scenario",
            "check_run_cost", "MAX_DURATION", "SCHEMA_VERSION"]
 
-SCHEMA_VERSION = 1
-"""Version of the keys of a scenario file / ``config.yaml``; bumped when they change."""
+SCHEMA_VERSION = 2
+"""Version of the keys of a scenario file / ``config.yaml``; bumped when they change
+(history: docs/scenario.md, Schema version)."""
 MAX_FILE_BYTES = 1 << 20  # [bytes] largest scenario file read (ours are ~2 KB)
 RUN_COSTS = (  # (what, formula, cost of a scenario, most allowed): docs/scenario.md, Bounds
     ("plant steps", "duration * plant_hz",
@@ -43,7 +44,7 @@ RUN_COSTS = (  # (what, formula, cost of a scenario, most allowed): docs/scenari
 )
 
 
-def _newer(version: int) -> str | None:
+def _newer(version: int, ctx: Any = None) -> str | None:
     if version <= SCHEMA_VERSION:
         return None
     return (f"the file is for schema version {int_text(version)}; this quadftc_pyomo "
@@ -64,7 +65,15 @@ def check_run_cost(sc: Scenario) -> tuple[str, str] | None:
     return None
 
 
-SCHEMA = Section(Scenario, check=check_run_cost, extra={"schema_version": Key(
+def check_scenario(sc: Scenario) -> tuple[str, str] | None:
+    """Cross-section checks of a whole scenario: its cost, then whether its vehicle can fly
+    its trajectory (:func:`quadftc_pyomo.feasibility.flyable_problem`)."""
+    from .feasibility import flyable_problem
+
+    return check_run_cost(sc) or flyable_problem(sc)
+
+
+SCHEMA = Section(Scenario, check=check_scenario, extra={"schema_version": Key(
     Integer(1), value=SCHEMA_VERSION, also=Also(_newer, f"at most {SCHEMA_VERSION}"),
     doc="written by the package; a file without it is read as the current version")})
 """The whole scenario file: the keys of :class:`Scenario`, declared in config.py."""

@@ -125,7 +125,7 @@ class ClosedLoop:
                  progress: Callable[[float], None] | None = None) -> None:  # fmt: skip
         t_setup = time.perf_counter()
         self.scenario = sc = scenario
-        self.params = params = params or QuadParams()
+        self.params = params = params or sc.vehicle.params()
         self.dt = sc.rates.dt_plant
         self.n_steps = int(round(sc.duration * sc.rates.plant_hz))
         self.trajectory = make_trajectory(sc.trajectory, sc.duration)
@@ -134,7 +134,8 @@ class ClosedLoop:
         self.sensor = Sensor(sc.noise)
         # the run starts at rest at a known state: the FDI's first period starts from it
         self.controller = FaultTolerantController(
-            params, sc.controller, sc.fdi, sc.rates, self.trajectory, omega0=S.omega(x0))
+            params, sc.controller, sc.fdi, sc.rates, self.trajectory, omega0=S.omega(x0),
+            oracle=sc.fdi.mode == "oracle")
         self.progress = progress
         self._faults = sorted(sc.faults, key=lambda f: f.t)
         self.fault_truth: list[dict] = []
@@ -203,11 +204,13 @@ class ClosedLoop:
         return stop
 
     def inject_faults(self, t: float) -> None:
-        """Apply every fault event of the timeline due at ``t``."""
+        """Apply every fault event of the timeline due at ``t`` (and tell an oracle controller)."""
         while self._faults and self._faults[0].t <= t + 1e-9:
             ev = self._faults.pop(0)
             stuck = self.plant.apply_fault(ev)
             self.fault_truth.append(_truth(ev, stuck, self.params))
+            if self.controller.oracle:  # baseline: the fault known exactly at its onset
+                self.controller.inform_fault(t, ev.rotor, stuck)
 
     def record(self, out: ControlOutput, x: np.ndarray) -> None:
         """Log rows for what the controller did at this step."""

@@ -106,7 +106,7 @@ def _fdi_block(sc, fdi_log: pd.DataFrame, first_fault: float, params: QuadParams
     return {
         "beta": sc.fdi.beta,
         "gamma_rpm2": threshold(params, sc.fdi.beta),  # (42)
-        "enabled": sc.fdi.enabled,
+        "mode": sc.fdi.mode,
         "max_norm_d_before_fault": peak,
         "beta_before_fault": beta_equivalent(params, peak) if peak is not None else None,
     }

@@ -37,7 +37,7 @@ controller:
     T_max_ratio: 0.9                               # [-] T_max / (4 K_T Omega_max^2)
 
 fdi:
-  enabled: true
+  mode: paper                 # the FDI in the loop switches the NMPC mode (Fig. 1)
   beta: 0.01                  # [-] threshold ratio of (42), paper Sec. 4: beta = 1e-2
 
 noise:

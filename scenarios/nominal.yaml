@@ -15,6 +15,6 @@ controller:
     Q_eta: {phi: 1.0, theta: 1.0, psi: 1.0}        # Q_eta = I_3
     Q_dtau: {phi: 0.1, theta: 0.1, psi: 0.1}       # Q_dtau = 0.1 I_3
 
-fdi: {enabled: true, beta: 0.01}   # FDI stays on: it must raise no false alarm (beta, Sec. 4)
+fdi: {mode: paper, beta: 0.01}   # FDI stays on: it must raise no false alarm (beta, Sec. 4)
 
 faults: []

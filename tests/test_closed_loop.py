@@ -54,7 +54,7 @@ def test_stuck_rotor_is_detected_isolated_and_estimated():
 def test_fdi_disabled_never_reconfigures():
     sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
     sc = replace(sc, faults=(FaultEvent(t=0.3, rotor=1, alpha=0.6),),
-                 fdi=replace(sc.fdi, enabled=False))
+                 fdi=replace(sc.fdi, mode="observe"))
     res = simulate(sc, duration=0.6)
     assert res.summary["detections"] == []
     assert np.all(res.log["mode_rotor"] == 0)

@@ -151,7 +151,7 @@ def test_exit_check_stops_on_each_axis(name, value):
 def test_a_diverging_run_stops_and_keeps_its_log():
     # rotor 1 stopped and no FDI: the healthy NMPC cannot hold the attitude, the run must end
     sc = replace(_nominal(), faults=(FaultEvent(t=0.2, rotor=1, alpha=0.0),))
-    sc = replace(sc, fdi=replace(sc.fdi, enabled=False))
+    sc = replace(sc, fdi=replace(sc.fdi, mode="observe"))
     res = simulate(sc, duration=3.0)
     assert res.outcome is Outcome.DIVERGED
     assert 20 < len(res.log) < 300 and res.summary["outcome"] == "diverged"

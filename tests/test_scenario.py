@@ -106,7 +106,8 @@ def test_round_trip_of_non_default_scenario_and_dump(tmp_path):
           ipopt: {max_iter: 50, tol: 1.0e-7, acceptable_tol: 1.0e-5, print_level: 5}
           position: {kp: {x: 1, y: 2, z: 3}, kd: {x: 4, y: 5, z: 6}, eps_max_deg: 17.3,
                      T_max_ratio: 0.8}
-        fdi: {enabled: false, beta: 0.05}
+        fdi: {mode: observe, beta: 0.05}
+        vehicle: {m: 0.03, Jz: 2.5e-5, Omega_max: 23000}
         noise: {gyro_std: 0.001, seed: 42}
         faults: [{t: 0, rotor: 1, alpha: 0}, {t: 1, rotor: 3, alpha: 1},
                  {t: 2, rotor: 2, alpha: hold}]
@@ -125,8 +126,11 @@ def test_round_trip_of_non_default_scenario_and_dump(tmp_path):
 
 def test_to_dict_fills_every_key():
     d = scenario_to_dict(scenario_from_dict({"name": "x", "duration": 2}))
-    assert list(d) == ["schema_version", "name", "duration", "description", "rates",
+    assert list(d) == ["schema_version", "name", "duration", "description", "vehicle", "rates",
                        "trajectory", "controller", "fdi", "faults", "noise"]
+    assert d["vehicle"] == {"m": 0.028, "Jx": 1.4e-5, "Jy": 1.4e-5, "Jz": 2.2e-5, "L": 0.065,
+                            "K_T": 3.16e-10, "b": 7.94e-12, "Omega_max": 22000.0, "g": 9.81}
+    assert d["fdi"] == {"mode": "paper", "beta": 0.01}
     assert d["controller"]["fault"]["Q_eta"] == {"phi": 1.0, "theta": 1.0}
     assert d["controller"]["position"]["eps_max_deg"] == pytest.approx(30.0)
 
@@ -175,8 +179,8 @@ BAD = [
      ["rates.position_hz", "attitude_hz (100 Hz) must be an integer multiple"]),
     ("rate_ratio_fdi", "name: a\nduration: 4\nrates: {fdi_hz: 3000}\n",
      ["rates.fdi_hz", "integer multiple"]),
-    ("trajectory_kind", "name: a\nduration: 4\ntrajectory: {kind: circle}\n",
-     ["trajectory.kind", "paper, hover", "'circle'"]),
+    ("trajectory_kind", "name: a\nduration: 4\ntrajectory: {kind: spiral}\n",
+     ["trajectory.kind", "paper, hover, steps, waypoints, circle, lemniscate", "'spiral'"]),
     ("hover_no_params", "name: a\nduration: 4\ntrajectory: {kind: hover}\n",
      ["trajectory.params", "kind 'hover' needs params: {position: [x, y, z]}"]),
     ("hover_2d", "name: a\nduration: 4\ntrajectory: {kind: hover, params: {position: [0, 1]}}\n",
@@ -205,8 +209,10 @@ BAD = [
     ("print_level", "name: a\nduration: 4\ncontroller: {ipopt: {print_level: 13}}\n",
      ["controller.ipopt.print_level", "0..12"]),
     ("beta_0", "name: a\nduration: 4\nfdi: {beta: 0}\n", ["fdi.beta", "(0, 1)"]),
-    ("enabled_string", "name: a\nduration: 4\nfdi: {enabled: 'yes'}\n",
-     ["fdi.enabled", "true or false"]),
+    ("mode_string", "name: a\nduration: 4\nfdi: {mode: 'on'}\n",
+     ["fdi.mode", "paper, observe, oracle", "a string ('on')"]),
+    ("enabled_replaced", "name: a\nduration: 4\nfdi: {enabled: false}\n",
+     ["fdi.enabled", "replaced by `fdi.mode`", "`mode: observe` for `enabled: false`"]),
     ("noise_negative", "name: a\nduration: 4\nnoise: {gyro_std: -0.1}\n",
      ["noise.gyro_std", "[0, inf) rad/s"]),
     ("duration_bool", "name: a\nduration: true\n", ["duration", "a boolean", "(0, 600] s"]),
@@ -244,11 +250,52 @@ BAD = [
      ["YAML error at line 3", "nested deeper than 32 levels"]),
     ("sexagesimal_is_a_string", "name: a\nduration: 1:30\n",
      ["duration", "got a string ('1:30')"]),
-    ("yes_is_a_string", "name: a\nduration: 4\nfdi: {enabled: yes}\n",
-     ["fdi.enabled", "true or false", "a string ('yes')"]),
-    ("newer_schema", "schema_version: 2\nname: a\nnew_key: 1\n",
-     ["schema_version", "schema version 2", "up to 1", "update the package"]),
+    ("yes_is_a_string", "name: a\nduration: 4\nfdi: {mode: yes}\n",
+     ["fdi.mode", "paper, observe, oracle", "a string ('yes')"]),
+    ("newer_schema", "schema_version: 3\nname: a\nnew_key: 1\n",
+     ["schema_version", "schema version 3", "up to 2", "update the package"]),
     ("nul_byte", "name: a\x00\nduration: 4\n", ["unacceptable character #x0000"]),
+    # issue 10: vehicle, trajectory kinds, feasibility
+    ("vehicle_mass_zero", "name: a\nduration: 4\nvehicle: {m: 0}\n", ["vehicle.m", "(0, inf) kg"]),
+    ("vehicle_omega_huge", "name: a\nduration: 4\nvehicle: {Omega_max: 1.0e7}\n",
+     ["vehicle.Omega_max", "at most 1e+06 rpm"]),
+    ("vehicle_unknown_key", "name: a\nduration: 4\nvehicle: {mass: 0.03}\n",
+     ["vehicle.mass", "unknown key", "m, Jx, Jy, Jz, L, K_T, b, Omega_max, g"]),
+    ("vehicle_cannot_hover", "name: a\nduration: 4\nvehicle: {m: 0.1}\n",
+     ["vehicle: the vehicle cannot hover", "= 1.604 >= 1"]),  # 0.981 / (4 K_T 22000^2) = 1.6035
+    ("T_max_below_heavier_hover", "name: a\nduration: 4\nvehicle: {m: 0.05}\n"
+     "controller: {position: {T_max_ratio: 0.75}}\n",
+     ["controller.position.T_max_ratio", "(0.8018, 1]", "of the vehicle"]),
+    ("steps_no_start", "name: a\nduration: 4\ntrajectory: {kind: steps, params: {moves: []}}\n",
+     ["trajectory.params.start", "missing required key 'start'"]),
+    ("steps_axis", "name: a\nduration: 4\ntrajectory: {kind: steps, params: {start: [0, 0, 1], "
+     "moves: [{axis: w, t0: 0, T: 1, D: 0.1}]}}\n",
+     ["trajectory.params.moves[0].axis", "one of x, y, z", "'w'"]),
+    ("steps_T_zero", "name: a\nduration: 4\ntrajectory: {kind: steps, params: {start: [0, 0, 1], "
+     "moves: [{axis: x, t0: 0, T: 0, D: 0.1}]}}\n", ["trajectory.params.moves[0].T", "(0, inf) s"]),
+    ("steps_before_start", "name: a\nduration: 4\ntrajectory: {kind: steps, params: "
+     "{start: [0, 0, 1], moves: [{axis: x, t0: -1, T: 2, D: 0.1}]}}\n",
+     ["trajectory.params.moves[0].t0", "[0, inf) s"]),
+    ("waypoints_one", "name: a\nduration: 4\ntrajectory: {kind: waypoints, params: "
+     "{points: [{t: 0, position: [0, 0, 1]}]}}\n",
+     ["trajectory.params.points", "at least 2; got 1"]),
+    ("waypoints_order", "name: a\nduration: 4\ntrajectory: {kind: waypoints, params: {points: "
+     "[{t: 2, position: [0, 0, 1]}, {t: 1, position: [0, 0, 2]}]}}\n",
+     ["trajectory.params.points[1].t", "waypoint times must increase strictly"]),
+    ("circle_no_radius", "name: a\nduration: 4\n"
+     "trajectory: {kind: circle, params: {centre: [0, 0], period: 4}}\n",
+     ["trajectory.params.radius", "missing required key 'radius'"]),
+    ("circle_centre_3d", "name: a\nduration: 4\n"
+     "trajectory: {kind: circle, params: {centre: [0, 0, 1], radius: 1, period: 4}}\n",
+     ["trajectory.params.centre", "2 numbers [x, y]"]),
+    ("lemniscate_turns", "name: a\nduration: 4\ntrajectory: {kind: lemniscate, params: "
+     "{centre: [0, 0], size: 1, period: 6, turns: 0}}\n", ["trajectory.params.turns", "(0, inf)"]),
+    ("too_aggressive", "name: a\nduration: 4\ntrajectory: {kind: steps, params: {start: [0, 0, 1], "
+     "moves: [{axis: x, t0: 0.5, T: 0.6, D: 1.0}]}}\n",
+     ["trajectory: not flyable", "at t = 0.630 s rotor 1", "outside [0, Omega_max]"]),
+    ("circle_too_fast", "name: a\nduration: 4\n"
+     "trajectory: {kind: circle, params: {centre: [0, 0], radius: 0.5, period: 1}}\n",
+     ["trajectory: not flyable", "rotor 3"]),
 ]
 
 

@@ -87,7 +87,7 @@ def test_schema_version_rule():
     base = {"name": "v", "duration": 1.0}
     assert scenario_from_dict(base) == scenario_from_dict({**base, "schema_version": 1})
     with pytest.raises(ScenarioError, match=r"^<dict>: schema_version: the file is for schema "
-                                            r"version 9; .* reads versions up to 1"):
+                                            r"version 9; .* reads versions up to 2"):
         scenario_from_dict({**base, "schema_version": 9, "a_key_of_version_9": 1})
     for bad in (0, 1.0, "1", True):
         with pytest.raises(ScenarioError, match="schema_version: must be an integer >= 1"):

@@ -115,10 +115,10 @@ def test_hover_kind_is_constant():
 @pytest.mark.parametrize(
     "settings, duration, match",
     [
-        (TrajectorySettings("circle"), 4.0, "unknown trajectory kind"),
+        (TrajectorySettings("spiral"), 4.0, "unknown trajectory kind"),
         (TrajectorySettings("paper", {"speed": 2}), 4.0, "speed"),
         (TrajectorySettings("hover"), 4.0, "position"),
-        (TrajectorySettings("hover", {"position": [1.0, 2.0]}), 4.0, "3 numbers"),
+        (TrajectorySettings("hover", {"position": [1.0, 2.0]}), 4.0, "3 finite numbers"),
         (TrajectorySettings("hover", {"position": [0, 0, 1], "yaw": 1}), 4.0, "yaw"),
         (TrajectorySettings(), 0.0, "duration"),
     ],

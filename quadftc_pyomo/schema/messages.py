@@ -72,7 +72,7 @@ def join(key: str, sub: str | int) -> str:
     """Dotted key path: ``join("faults", 1)`` is ``faults[1]``, ``join("a", "b")`` is ``a.b``."""
     if isinstance(sub, int):
         return f"{key}[{sub}]"
-    return f"{key}.{sub}" if key else sub
+    return f"{key}.{sub}" if key and sub else key or sub
 
 
 class Checker:

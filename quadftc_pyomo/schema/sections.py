@@ -25,7 +25,7 @@ Problem = tuple[str, str] | None
 def _given(c: Checker, key: str, k: Key, value: Any, default: Any, ctx: Mapping) -> Any:
     out = k.check.parse(c, key, value, default, ctx)
     if k.also is not None:
-        problem = k.also.check(out)
+        problem = k.also.check(out, ctx)
         if problem:
             c.fail(key, problem)
     return out
@@ -37,13 +37,16 @@ class Section(Check):
 
     ``ctx`` adds context for the keys inside (e.g. the axes of a weight);
     ``check(obj)`` is a cross-key check run on the built object; ``extra`` are
-    keys checked first and not stored in the dataclass (``schema_version``).
+    keys checked first and not stored in the dataclass (``schema_version``);
+    ``replaced`` maps a key of an older schema version to the message, from its
+    value, saying what replaced it (``fdi.enabled``).
     """
 
     cls: type
     ctx: Mapping[str, Any] = field(default_factory=dict)
     check: Callable[[Any], Problem] | None = None
     extra: Mapping[str, Key] = field(default_factory=dict)
+    replaced: Mapping[str, Callable[[Any], str]] = field(default_factory=dict)
     kind = "mapping"
 
     def keys(self) -> list[tuple[dataclasses.Field, Key]]:
@@ -58,6 +61,9 @@ class Section(Check):
             for name, k in self.extra.items():
                 if name in value:
                     _given(c, join(key, name), k, value[name], None, ctx)
+            for name, why in self.replaced.items():
+                if name in value:
+                    c.fail(join(key, name), why(value[name]))
         required = tuple(k.name or f.name for f, k in self.keys()
                          if default_of(f, default) is MISSING)
         m = c.mapping(key, value, self.names(), required)
@@ -100,18 +106,23 @@ class Section(Check):
 
 @dataclass(frozen=True)
 class Items(Check):
-    """A list of ``item`` sections; ``pair(previous, current, previous_key)`` checks neighbours."""
+    """A list of ``item`` sections; ``pair(previous, current, previous_key)`` checks neighbours;
+    at least ``least`` items."""
 
     item: Section
     noun: str
     pair: Callable[[Any, Any, str], Problem] | None = None
+    least: int = 0
     kind = "list"
 
     def parse(self, c: Checker, key: str, value: Any, default: Any, ctx: Mapping) -> tuple:
+        name = key.rsplit(".", 1)[-1]
+        what = f"a list of {{{', '.join(self.item.names())}}} {self.noun}"
         if not isinstance(value, list | tuple):
-            name = key.rsplit(".", 1)[-1]
-            c.fail(key, f"must be a list of {{{', '.join(self.item.names())}}} {self.noun} "
-                        f"(write `{name}: []` for none); got {show(value)}")
+            none = f" (write `{name}: []` for none)" if not self.least else ""
+            c.fail(key, f"must be {what}{none}; got {show(value)}")
+        if len(value) < self.least:
+            c.fail(key, f"must be {what}, at least {self.least}; got {len(value)}")
         out: list = []
         for j, v in enumerate(value):
             obj = self.item.parse(c, join(key, j), v, MISSING, ctx)
@@ -125,7 +136,8 @@ class Items(Check):
         return [self.item.dump(v, ctx) for v in value]
 
     def allowed(self) -> str:
-        return "a list, possibly empty; each item below"
+        size = f"at least {self.least} items" if self.least else "possibly empty"
+        return f"a list, {size}; each item below"
 
 
 @dataclass(frozen=True)
@@ -196,9 +208,12 @@ def walk(section: Section, path: str, default: Any, ctx: Mapping
                       for tag, spec in k.check.variants.items() if spec]
     yield path, rows
     for sec, sub, d in below:
-        if sec is None:  # a variant's keys
+        if sec is None:  # a variant's keys, then the items of its lists
             yield sub, [_row(n, k, "**required**" if k.required else k.value)
                         for n, k in d.items()]
+            for n, k in d.items():
+                if isinstance(k.check, Items):
+                    yield from walk(k.check.item, f"{sub}.{n}[]", MISSING, ctx)
         else:
             yield from walk(sec, sub, d, ctx)
 

@@ -37,9 +37,12 @@ class Bound:
 
 @dataclass(frozen=True)
 class Also:
-    """An extra check on a given value: ``check(value)`` returns a problem or None."""
+    """An extra check on a given value: ``check(value, ctx)`` returns a problem or None.
 
-    check: Callable[[Any], str | None]
+    ``ctx`` holds the keys parsed before (e.g. the ``vehicle`` for ``T_max_ratio``).
+    """
+
+    check: Callable[[Any, Mapping], str | None]
     doc: str
 
 

@@ -67,9 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default results/<scenario name>/)")
     p.add_argument(
         "--solver",
-        choices=("persistent", "rebuild"),
+        choices=("persistent", "rebuild", "sqp", "rti"),
         default=None,
-        help="NMPC solve path (default: the scenario's, else persistent)",
+        help="NMPC solve path (default: the scenario's, else persistent); docs/nmpc.md",
     )
     p.add_argument("--duration", type=float, default=None, help="override the run length [s]")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")

@@ -41,7 +41,7 @@ from .schema import (
     key,
 )
 
-SolverPath = Literal["persistent", "rebuild"]
+SolverPath = Literal["persistent", "rebuild", "sqp", "rti"]  # docs/nmpc.md, nmpc/solvers.PATHS
 TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemniscate"]
 FDIMode = Literal["paper", "observe", "oracle"]  # issue 10: the FTC, FDI off, the fault known
 InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
@@ -162,7 +162,7 @@ _TOL = Number(0.0, 1.0, lo_open=True, hi_open=True)
 
 @dataclass(frozen=True)
 class IpoptSettings:
-    """Options passed to IPOPT on both solve paths."""
+    """Options passed to IPOPT on the IPOPT solve paths (persistent, rebuild; not sqp, rti)."""
 
     max_iter: int = field(default=100, metadata=key(
         Integer(1, 10000), doc="iterations per solve", source="documented choice"))
@@ -264,7 +264,7 @@ class ControllerSettings:
     """Attitude and position control settings."""
 
     solver: SolverPath = field(default="persistent", metadata=key(
-        Choice.of(SolverPath), source="docs/nmpc.md: build once, update mutable Params"))
+        Choice.of(SolverPath), source="docs/nmpc.md: solve paths (sqp, rti: issue 12)"))
     healthy: NMPCSettings = field(default_factory=healthy_nmpc_defaults, metadata=key(
         Section(NMPCSettings, ctx={"axes": HEALTHY_AXES}), doc="NMPC (19)"))
     fault: NMPCSettings = field(default_factory=fault_nmpc_defaults, metadata=key(Section(
@@ -272,7 +272,7 @@ class ControllerSettings:
                            "axis_notes": {"psi": "yaw is not controlled under fault, paper (28)"}}),
         doc="NMPC (28)"))
     ipopt: IpoptSettings = field(default_factory=IpoptSettings, metadata=key(
-        Section(IpoptSettings), doc="both solve paths"))
+        Section(IpoptSettings), doc="IPOPT paths (persistent, rebuild); sqp and rti ignore it"))
     position: PositionGains = field(default_factory=PositionGains, metadata=key(
         Section(PositionGains), doc="FL position controller (17)"))
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import ROTORS, QuadParams
+from .rotor_model import lag_speeds
 
 W_FDI = np.array(
     [
@@ -46,6 +47,10 @@ ZERO_RATIO = 0.5
 
 DT_TOL = 1e-3
 """Relative tolerance on the spacing of FDI samples (D8)."""
+
+LAG_MISMATCH = 1.0
+"""Lag-aware threshold: |tau_m-hat - tau_m| <= LAG_MISMATCH tau_m-hat is tolerated, i.e. a
+true motor time constant anywhere in [0, 2 tau_m-hat] (docs/fdi.md, D15)."""
 
 
 # ------------------------------------------------------------------ FDI output
@@ -150,6 +155,23 @@ def detect(d: np.ndarray, gamma: float) -> tuple[float, bool]:
     return norm_d, norm_d > gamma  # (41)
 
 
+def lag_margin(tau_m: float, rate_envelope: float, mismatch: float = LAG_MISMATCH) -> float:
+    """Lag-aware addition to gamma (42): mismatch tau_m-hat E [rpm^2] (D15).
+
+    Parameters
+    ----------
+    tau_m : float
+        The controller's assumed motor time constant tau_m-hat [s].
+    rate_envelope : float
+        E, ||W_FDI d(Omega^2)/dt|| of the predicted actual speeds low-passed
+        with the slowest tolerated time constant (1 + mismatch) tau_m-hat
+        [rpm^2/s] (:class:`FDI` keeps it).
+    mismatch : float
+        Tolerated |tau_m-hat - tau_m| / tau_m-hat.
+    """
+    return float(mismatch) * float(tau_m) * float(rate_envelope)  # D15
+
+
 def isolate(d: np.ndarray, zero_ratio: float = ZERO_RATIO) -> int | None:
     """Stuck rotor from the signs of the residual, Table 1 (D9), Proposition 3.
 
@@ -248,6 +270,10 @@ class FDI:
     omega0 : array_like, shape (3,), optional
         Body rates at the start of the first interval [rad/s]. Without it the
         first sample has no backward difference and returns NaN (not detected).
+    tau_m : float
+        Lag-aware option: the controller's assumed motor time constant [s];
+        with it, :meth:`update` takes the predicted actual speeds and widens
+        the threshold by :func:`lag_margin` (D15). 0: the paper's FDI.
 
     Attributes
     ----------
@@ -261,6 +287,7 @@ class FDI:
         dt_fdi: float,
         beta: float = 1e-2,
         omega0: np.ndarray | None = None,
+        tau_m: float = 0.0,
     ) -> None:
         if not dt_fdi > 0.0:
             raise ValueError(f"dt_fdi must be > 0, got {dt_fdi!r}")
@@ -274,8 +301,11 @@ class FDI:
         self._norm = normalisation(params)  # (33)
         self._omega_prev = None if omega0 is None else _vec(omega0, 3, "omega0")
         self._t_prev: float | None = None
+        self.tau_m = float(tau_m)
+        self._envelope = 0.0  # D15: low-passed ||W_FDI d(Omega^2)/dt|| [rpm^2/s]
 
-    def update(self, t: float, omega: np.ndarray, speeds_ref_sq: np.ndarray) -> FDIOutput:
+    def update(self, t: float, omega: np.ndarray, speeds_ref_sq: np.ndarray,
+               rate_sq: np.ndarray | None = None) -> FDIOutput:  # fmt: skip
         """Process one FDI sample.
 
         Parameters
@@ -287,7 +317,13 @@ class FDI:
         speeds_ref_sq : array_like, shape (4,)
             Squared rotor references actually sent (clipped) over
             (t - dt_fdi, t] [rpm^2]. Under fault of rotor i, entry i is the
-            current estimate Omega_{i,alpha_w}^2 (24).
+            current estimate Omega_{i,alpha_w}^2 (24). Lag-aware option: the
+            predicted actual squared speeds over the interval instead (the
+            references passed through the rotor model), so that (31), (34) and
+            (43) compare with the torque the rotors should have produced.
+        rate_sq : array_like, shape (4,), optional
+            Lag-aware option: mean d(Omega^2)/dt of the predicted speeds over the
+            interval [rpm^2/s], for the threshold margin of :func:`lag_margin` (D15).
 
         Returns
         -------
@@ -303,6 +339,7 @@ class FDI:
                     f"FDI samples must be dt_fdi = {self.dt_fdi} s apart; got {step} s at t = {t}"
                 )
         tau_d_norm = desired_normalised_torque(ref_sq)  # (31)
+        margin = 0.0 if rate_sq is None else self._lag_margin(rate_sq)  # D15
         if self._omega_prev is None:
             nan3 = np.full(3, np.nan)
             out = FDIOutput(t, nan3, nan3.copy(), tau_d_norm, nan3.copy(), math.nan,
@@ -311,7 +348,7 @@ class FDI:
             tau_p = observe_torque(self._J, w, self._omega_prev, self.dt_fdi)  # (32)
             tau_p_norm = normalise(tau_p, self._norm)  # (33)
             d = residual(tau_p_norm, tau_d_norm)  # (34)
-            norm_d, detected = detect(d, self.gamma)  # (41)
+            norm_d, detected = detect(d, self.gamma + margin)  # (41), + D15 margin if lag-aware
             rotor = isolate(d) if detected else None  # Table 1
             est = (
                 None
@@ -322,6 +359,13 @@ class FDI:
         self._omega_prev = w
         self._t_prev = t
         return out
+
+    def _lag_margin(self, rate_sq: np.ndarray) -> float:
+        """D15: update the envelope E with this interval's rate, return the margin."""
+        rate = float(np.linalg.norm(W_FDI @ _vec(rate_sq, 4, "rate_sq")))
+        slowest = (1.0 + LAG_MISMATCH) * self.tau_m
+        self._envelope = float(lag_speeds(self._envelope, rate, self.dt_fdi, slowest))
+        return lag_margin(self.tau_m, self._envelope)
 
 
 def _vec(x: np.ndarray, n: int, name: str) -> np.ndarray:

@@ -29,6 +29,7 @@ from .modes import DetectionEvent, Mode, ModeManager
 from .nmpc import AttitudeCommand, AttitudeController
 from .params import QuadParams
 from .position import PositionCommand, PositionController
+from .rotor_model import INSTANT, RotorModel, RotorPredictor
 from .sensors import Measurement
 from .trajectory import RefPoint, make_trajectory
 
@@ -146,6 +147,11 @@ class FaultTolerantController:
     oracle : bool
         Baseline, not the paper's scheme: the mode follows :meth:`inform_fault`
         (the fault known exactly at its onset) and the FDI only observes.
+    rotor : RotorModel, optional
+        The rotors the controller assumes: instant (7), the paper's, or the
+        first-order lag (docs/real_motors.md). With the lag, the NMPCs carry it
+        and the FDI compares with the torque of the predicted actual speeds,
+        both from :attr:`rotors`, the references sent passed through the lag.
     """
 
     def __init__(
@@ -157,6 +163,7 @@ class FaultTolerantController:
         trajectory: Callable[[float], RefPoint],
         omega0: np.ndarray | None = None,
         oracle: bool = False,
+        rotor: RotorModel = INSTANT,
     ) -> None:
         self.params = params
         self.oracle = bool(oracle)
@@ -165,15 +172,19 @@ class FaultTolerantController:
         self.fdi_enabled = fdi.mode == "paper" and not self.oracle
         self._reinvert = controller.position.inversion == "attitude"  # D14
         self.position = PositionController(params, controller.position)
-        self.attitude = AttitudeController(params, controller)
+        self.attitude = AttitudeController(params, controller, rotor)
         if self.fdi_enabled or self.oracle:  # build the fault models now, not in a fault step
             self.attitude.prepare((1, 2, 3, 4))
         self._fdi_args = (params, rates.dt_fdi, fdi.beta)
-        self.fdi = FDI(*self._fdi_args, omega0=omega0)
+        self._fdi_tau = rotor.tau_m if rotor.is_lag else 0.0  # lag-aware FDI (D15)
+        self.fdi = FDI(*self._fdi_args, omega0=omega0, tau_m=self._fdi_tau)
         self._omega0_given = omega0 is not None
         self.modes = ModeManager(params)
         self._n = 0
         self._speeds_ref = np.full(4, params.Omega_hover)  # held between attitude steps
+        # lag-aware: the predicted actual speeds (not measured), from the references sent
+        self.rotors = (RotorPredictor(rotor, params.Omega_max, rates.dt_plant, self._speeds_ref)
+                       if rotor.is_lag else None)  # fmt: skip
         self._ref_sq_sum = np.zeros(4)  # squared references sent over the FDI period
         self._ref: RefPoint | None = None
         self._pos_cmd: PositionCommand | None = None
@@ -238,7 +249,7 @@ class FaultTolerantController:
         """
         n = self._check_time(meas.t)
         if n == 0 and not self._omega0_given:
-            self.fdi = FDI(*self._fdi_args, omega0=meas.fdi_rates)
+            self.fdi = FDI(*self._fdi_args, omega0=meas.fdi_rates, tau_m=self._fdi_tau)
         t0 = perf_counter()
         fdi_out = self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
         t1 = perf_counter()
@@ -247,7 +258,10 @@ class FaultTolerantController:
             self._pos_cmd = self.position(meas.state(), self._ref)
         t2 = perf_counter()
         att = self._attitude_step(meas) if self.schedule.attitude_due(n) else None
-        self._ref_sq_sum += self._speeds_ref**2  # applied over [t, t + dt)
+        if self.rotors is None:
+            self._ref_sq_sum += self._speeds_ref**2  # applied over [t, t + dt)
+        else:  # lag-aware: predicted actual squared speeds over [t, t + dt)
+            self._ref_sq_sum += self.rotors.advance(self._speeds_ref)
         self._n += 1
         times = self.times
         times["fdi"] += t1 - t0
@@ -274,7 +288,11 @@ class FaultTolerantController:
 
     def _fdi_sample(self, meas: Measurement) -> FDIOutput:
         """FDI of Fig. 2 over the period ending now (D8), then the mode switch observes it."""
-        out = self.fdi.update(meas.t, meas.fdi_rates, self._ref_sq_sum / self.schedule.k_fdi)
+        mean_sq = self._ref_sq_sum / self.schedule.k_fdi
+        if self.rotors is None:
+            out = self.fdi.update(meas.t, meas.fdi_rates, mean_sq)
+        else:  # lag-aware: predicted actual speeds, threshold margin of docs/fdi.md D15
+            out = self.fdi.update(meas.t, meas.fdi_rates, mean_sq, self.rotors.rate_sq)
         self._ref_sq_sum[:] = 0.0
         if self.fdi_enabled:
             self.modes.observe(out)
@@ -291,6 +309,16 @@ class FaultTolerantController:
             self.modes.commit(meas.t)
         mode = self.modes.mode
         eta_ref = np.array([pos_cmd.phi, pos_cmd.theta, self._ref.psi])
-        cmd = self.attitude.step(mode, meas.eta, meas.omega, eta_ref, pos_cmd.T)
+        cmd = self.attitude.step(mode, meas.eta, meas.omega, eta_ref, pos_cmd.T,
+                                 self._predicted_torques(mode))  # fmt: skip
         self._speeds_ref = cmd.speeds_ref
         return AttitudeRecord(meas.t, self._ref, pos_cmd, cmd, mode, self._last_fdi)
+
+    def _predicted_torques(self, mode: Mode) -> np.ndarray | None:
+        """Lag-aware: torques (11) of the predicted actual speeds now [N m], the rotor
+        the mode names held at its estimate (24); None with instant rotors."""
+        if self.rotors is None:
+            return None
+        if mode.is_fault:
+            self.rotors.hold(mode.rotor, float(np.sqrt(mode.Omega_alpha_sq)))
+        return self.params.M[1:] @ self.rotors.speeds**2  # (11)

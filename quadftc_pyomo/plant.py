@@ -1,11 +1,15 @@
 """Quadcopter plant: rigid body (1)-(5) driven by the rotor model (7)-(11).
 
 The state order is the one of :mod:`quadftc_pyomo.state`. Rotor speeds are in
-rpm (docs/decisions.md, D1); rotors have no dynamics (paper Sec. 2, (7)), so
-the actual speed of a rotor is its saturated reference, or its stuck value.
+rpm (docs/decisions.md, D1). By default (``tau_m = 0``) rotors have no dynamics
+(paper Sec. 2, (7)), so the actual speed of a rotor is its saturated reference,
+or its stuck value. With ``tau_m > 0`` each healthy rotor follows the
+first-order lag of :mod:`quadftc_pyomo.rotor_model`, solved exactly over each
+step (docs/real_motors.md); a stuck rotor is at its stuck value, not lagged.
 
 Integration is a fixed-step classical Runge-Kutta 4 with the rotor speeds held
-constant over the step (zero-order hold); the paper does not give the
+constant over the step (zero-order hold), or, with the lag, evaluated on the
+exact rotor trajectory at the RK4 stage times; the paper does not give the
 integration method or rate (default rate: ``Rates.plant_hz`` = 1 kHz).
 
 The closed loop calls :meth:`Plant.step` 1000 times per simulated second, so the
@@ -21,6 +25,7 @@ import numpy as np
 
 from .config import HOLD, FaultEvent
 from .params import ROTORS, QuadParams
+from .rotor_model import check_tau_m, lag_speeds, mean_sq_speeds
 from .state import NX
 
 
@@ -142,6 +147,20 @@ def _rk4(x: list[float], dt: float, consts: tuple) -> list[float]:
     ]
 
 
+def _rk4_lagged(x: list[float], dt: float, body: tuple, wrenches: tuple) -> list[float]:
+    """RK4 step of :func:`_rhs` with the wrench at the stage times 0, dt/2, dt."""
+    h2 = 0.5 * dt
+    w0, wm, w1 = (body + w for w in wrenches)
+    k1 = _rhs(x, *w0)
+    k2 = _rhs([xi + h2 * ki for xi, ki in zip(x, k1, strict=True)], *wm)
+    k3 = _rhs([xi + h2 * ki for xi, ki in zip(x, k2, strict=True)], *wm)
+    k4 = _rhs([xi + dt * ki for xi, ki in zip(x, k3, strict=True)], *w1)
+    h6 = dt / 6.0
+    return [
+        xi + h6 * (a + 2.0 * (b + c) + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
+    ]
+
+
 def _consts(params: QuadParams, speeds) -> tuple:
     return (1.0 / params.m, params.g, params.Jx, params.Jy, params.Jz, *_wrench(params, speeds))
 
@@ -182,6 +201,10 @@ class Plant:
         Actual rotor speeds before the first step [rpm]; default hover speed on
         every rotor. They are what a :data:`~quadftc_pyomo.config.HOLD` fault
         sticks to if it happens before the first step.
+    tau_m : float, optional
+        Motor time constant [s] of the first-order rotor lag, in
+        [0, :data:`~quadftc_pyomo.rotor_model.TAU_M_MAX`]; default 0, the
+        paper's instant rotors (7).
 
     Attributes
     ----------
@@ -197,6 +220,7 @@ class Plant:
         x0: np.ndarray,
         dt: float = 1e-3,
         speeds0: np.ndarray | None = None,
+        tau_m: float = 0.0,
     ) -> None:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (NX,):
@@ -214,6 +238,8 @@ class Plant:
         self.stuck_rotor: int | None = None
         self.stuck_speed: float | None = None
         self._c = (1.0 / params.m, params.g, params.Jx, params.Jy, params.Jz)
+        self.tau_m = check_tau_m(tau_m, "Plant tau_m")
+        self._now = self._speeds.copy()  # lag only: actual speeds at time t [rpm]
 
     @property
     def t(self) -> float:
@@ -227,8 +253,9 @@ class Plant:
 
     @property
     def speeds(self) -> np.ndarray:
-        """Actual rotor speeds applied over the last step [rpm] (a copy)."""
-        return self._speeds.copy()
+        """Actual rotor speeds [rpm] (a copy): instant rotors, those applied over the
+        last step; lagged rotors, those at time ``t``."""
+        return (self._now if self.tau_m > 0.0 else self._speeds).copy()
 
     def apply_fault(self, event: FaultEvent) -> float:
         """Stick rotor ``event.rotor`` from now on, replacing any earlier fault.
@@ -237,8 +264,8 @@ class Plant:
         ----------
         event : FaultEvent
             ``alpha`` a fraction of Omega_max (9), or HOLD: stuck at the rotor's
-            actual speed at fault time, i.e. the speed applied over the last
-            step (``speeds0`` before the first step). ``event.t`` is not checked
+            actual speed at fault time (:attr:`speeds`; ``speeds0`` before the
+            first step). ``event.t`` is not checked
             here; the caller decides when to apply the event.
 
         Returns
@@ -249,7 +276,7 @@ class Plant:
         if event.rotor not in ROTORS:
             raise ValueError(f"FaultEvent.rotor must be one of 1, 2, 3, 4, got {event.rotor!r}")
         if event.alpha == HOLD:
-            speed = float(self._speeds[event.rotor - 1])
+            speed = float(self.speeds[event.rotor - 1])
         elif isinstance(event.alpha, str):
             raise ValueError(f"FaultEvent.alpha must be a number in [0, 1] or {HOLD!r}, "
                              f"got {event.alpha!r}")
@@ -260,6 +287,7 @@ class Plant:
             speed = alpha * self.params.Omega_max  # (9)
         self.stuck_rotor = event.rotor  # at most one stuck rotor: replaces the previous one
         self.stuck_speed = speed
+        self._now[event.rotor - 1] = speed  # lag: the stuck speed is set, not lagged
         return speed
 
     def step(self, ref_speeds: np.ndarray) -> np.ndarray:
@@ -273,10 +301,29 @@ class Plant:
         Returns
         -------
         ndarray, shape (4,)
-            Actual speeds applied over the step [rpm], (7)-(10).
+            Actual speeds applied over the step [rpm], (7)-(10); with the lag,
+            the root mean square speeds over the step, whose thrust and torques
+            (11) are the mean ones.
         """
+        if self.tau_m > 0.0:
+            return self._step_lagged(ref_speeds)
         sp = rotor_speeds(ref_speeds, self.params.Omega_max, self.stuck_rotor, self.stuck_speed)
         self._speeds = sp
         self._x = _rk4(self._x, self.dt, self._c + _wrench(self.params, sp))
         self._k += 1
         return sp.copy()
+
+    def _step_lagged(self, ref_speeds: np.ndarray) -> np.ndarray:
+        """:meth:`step` with the first-order rotor lag, exact over the step."""
+        target = rotor_speeds(ref_speeds, self.params.Omega_max, self.stuck_rotor,
+                              self.stuck_speed)  # fmt: skip
+        now = self._now  # the stuck rotor's entry is its stuck speed (apply_fault)
+        h, tau = self.dt, self.tau_m
+        mid, end = lag_speeds(now, target, 0.5 * h, tau), lag_speeds(now, target, h, tau)
+        p = self.params
+        wrenches = (_wrench(p, now), _wrench(p, mid), _wrench(p, end))
+        self._x = _rk4_lagged(self._x, h, self._c, wrenches)
+        self._speeds = np.sqrt(mean_sq_speeds(now, target, h, tau))
+        self._now = end
+        self._k += 1
+        return self._speeds.copy()

@@ -19,7 +19,9 @@ from .. import stops
 from ..config import ControllerSettings
 from ..modes import Mode
 from ..params import FaultAllocation, QuadParams
+from ..rotor_model import INSTANT, RotorModel
 from . import cache
+from .lag import lag_solver
 from .model import PITCH_BOUND
 from .solvers import FEAS_TOL, SolveResult, SolveTiming, starts_cold
 
@@ -73,6 +75,10 @@ class AttitudeController:
     settings : ControllerSettings
         ``solver`` ("persistent" or "rebuild"), NMPC horizons and weights,
         IPOPT options.
+    rotor : RotorModel, optional
+        The rotors the prediction models assume: instant (7), the paper's, or
+        the first-order lag (docs/real_motors.md); then every step needs the
+        predicted actual torques ``tau_act``.
 
     Attributes
     ----------
@@ -83,9 +89,11 @@ class AttitudeController:
         ``steps``, ``fallbacks``, ``fallbacks_healthy``, ``fallbacks_fault``.
     """
 
-    def __init__(self, params: QuadParams, settings: ControllerSettings) -> None:
+    def __init__(self, params: QuadParams, settings: ControllerSettings,
+                 rotor: RotorModel = INSTANT) -> None:  # fmt: skip
         self.params = params
         self.settings = settings
+        self.rotor = rotor
         self._ts = params.torque_scale
         self._solvers: dict = {}
         self._fa = {i: FaultAllocation.for_rotor(params, i) for i in (1, 2, 3, 4)}
@@ -102,7 +110,10 @@ class AttitudeController:
         if s is None:
             st = self.settings
             nmpc = st.healthy if key == "healthy" else st.fault
-            s = cache.solver_for(st.solver, self.params, nmpc, st.ipopt, key)
+            if self.rotor.is_lag:
+                s = lag_solver(st.solver, self.params, nmpc, st.ipopt, key, self.rotor.tau_m)
+            else:
+                s = cache.solver_for(st.solver, self.params, nmpc, st.ipopt, key)
             self._solvers[key] = s
         return s
 
@@ -130,7 +141,8 @@ class AttitudeController:
 
     # ------------------------------------------------------------------ steps
     def step(
-        self, mode: Mode, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float
+        self, mode: Mode, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float,
+        tau_act: np.ndarray | None = None,
     ) -> AttitudeCommand:
         """One step of the NMPC that ``mode`` calls for.
 
@@ -148,13 +160,17 @@ class AttitudeController:
             Angle references (phi_r, theta_r, psi_r) [rad].
         T_r : float
             Thrust reference [N].
+        tau_act : ndarray, shape (3,), optional
+            Lag-aware models: predicted actual torques now [N m].
         """
         if mode.is_fault:
-            return self.fault_step(mode.rotor, mode.Omega_alpha_sq, eta, omega, eta_ref[:2], T_r)
-        return self.healthy_step(eta, omega, eta_ref, T_r)
+            return self.fault_step(mode.rotor, mode.Omega_alpha_sq, eta, omega, eta_ref[:2], T_r,
+                                   tau_act)  # fmt: skip
+        return self.healthy_step(eta, omega, eta_ref, T_r, tau_act)
 
     def healthy_step(
-        self, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float
+        self, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float,
+        tau_act: np.ndarray | None = None,
     ) -> AttitudeCommand:
         """One step of the healthy NMPC (19)-(20) and the speed calculator (21).
 
@@ -166,10 +182,13 @@ class AttitudeController:
             Angle references (phi_r, theta_r, psi_r) [rad].
         T_r : float
             Thrust reference [N].
+        tau_act : ndarray, shape (3,), optional
+            Lag-aware models: predicted actual torques now [N m].
         """
         t0 = time.perf_counter()
         ts = self._ts
-        res, t1, status = self._run("healthy", eta, omega, eta_ref, T_r, self._tau_prev / ts)
+        res, t1, status = self._run("healthy", eta, omega, eta_ref, T_r, self._tau_prev / ts,
+                                    tau_act=tau_act)  # fmt: skip
         if res is not None and res.ok:
             tau = res.u * ts
         else:
@@ -186,6 +205,7 @@ class AttitudeController:
         omega: np.ndarray,
         eta_ref2: np.ndarray,
         T_r: float,
+        tau_act: np.ndarray | None = None,
     ) -> AttitudeCommand:
         """One step of the NMPC under fault (28) and the speed calculator (23)-(24).
 
@@ -201,13 +221,15 @@ class AttitudeController:
             Roll and pitch references [rad].
         T_r : float
             Thrust reference [N].
+        tau_act : ndarray, shape (3,), optional
+            Lag-aware models: predicted actual torques now [N m].
         """
         t0 = time.perf_counter()
         ts = self._ts
         fa = self._fa[int(rotor)]
         Oa = float(Omega_alpha_sq)
         u_prev = self._tau_prev[:2] / ts[:2]  # previous roll/pitch torques (also on a switch)
-        res, t1, status = self._run(int(rotor), eta, omega, eta_ref2, T_r, u_prev, Oa)
+        res, t1, status = self._run(int(rotor), eta, omega, eta_ref2, T_r, u_prev, Oa, tau_act)
         if res is not None and res.ok:
             tau2 = res.u * ts[:2]
         else:
@@ -220,7 +242,7 @@ class AttitudeController:
         return self._finish("fault", tau, speeds_sq, res, status, t0, t1)
 
     # ------------------------------------------------------------------ internals
-    def _run(self, key, eta, omega, ref, T_r, u_prev, Oa=0.0):
+    def _run(self, key, eta, omega, ref, T_r, u_prev, Oa=0.0, tau_act=None):
         """Solve the NMPC ``key``; ``(result or None, time after solve, status)``."""
         solver = self._solver(key)
         # the warm start is stale after a mode change or a failure (the controller's rule,
@@ -239,7 +261,10 @@ class AttitudeController:
             solver.reset()
             return None, time.perf_counter(), "not solved: |theta| beyond the model's bound"
         try:
-            res = solver.solve(eta, omega, ref, float(T_r), u_prev, Oa)
+            if self.rotor.is_lag:  # the lag-aware model starts from the predicted torques
+                res = solver.solve(eta, omega, ref, float(T_r), u_prev, Oa, tau_act / self._ts)
+            else:
+                res = solver.solve(eta, omega, ref, float(T_r), u_prev, Oa)
         except Exception as exc:  # D6: a solver error must not stop the run
             stops.check()  # ... but a stop signal that cut the solve short must
             solver.reset()

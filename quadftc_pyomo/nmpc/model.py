@@ -14,7 +14,14 @@ name       index                        meaning
 ``u_psi``  s < N (fault only)           scaled yaw torque of (26)
 ``eta``    (s, 0..2), s <= N            predicted angles [rad]
 ``omega``  (s, 0..2), s <= N            predicted body rates [rad/s]
+``u_act``  (s, 0..2), s <= N (lag only) scaled actual (lagged) torques
 ========== ============================ =====================================
+
+With ``tau_m > 0`` (the lag-aware option, docs/real_motors.md) the torques
+``u``/``u_psi`` are the *commands*, the feasible sets (20), (25) bind them, and
+the torques acting in (18b) follow them through the first-order rotor lag of
+:mod:`quadftc_pyomo.rotor_model`, from ``u_act0`` (the controller's predicted
+actual torques, a mutable Param). ``tau_m = 0`` builds the paper's models.
 
 Stage-indexed components have the stage as their first index, over ``m.K``
 (states, 0..N) or ``m.Kin`` (inputs, 0..N-1); the warm start shifts them.
@@ -27,12 +34,14 @@ import pyomo.environ as pyo
 
 from ..config import NMPCSettings
 from ..params import FaultAllocation, QuadParams
+from ..rotor_model import decay, mean_weight
 
 PITCH_BOUND = float(np.deg2rad(80.0))
 """[rad] bound on every predicted pitch angle, keeps tan and 1/cos of (4) finite (D13)."""
 
-STEP_PARAMS = ("eta_meas", "omega_meas", "eta_ref", "T_r", "u_prev", "Omega_alpha_sq")
-"""Mutable Params updated at every step (``Omega_alpha_sq`` only in the fault model)."""
+STEP_PARAMS = ("eta_meas", "omega_meas", "eta_ref", "T_r", "u_prev", "Omega_alpha_sq", "u_act0")
+"""Mutable Params updated at every step (``Omega_alpha_sq`` only in the fault model,
+``u_act0`` only in the lag-aware ones)."""
 
 
 # ------------------------------------------------------------------ numpy helpers
@@ -119,6 +128,40 @@ def _declare_dynamics(m: pyo.ConcreteModel, params: QuadParams, dt: float, tau) 
     )  # omega(0) = omega(k), (19)
 
 
+def _declare_torque_path(m: pyo.ConcreteModel, params: QuadParams, dt: float, tau_m: float,
+                         cmd) -> None:  # fmt: skip
+    """Dynamics (18) driven by the scaled commands ``cmd(m, s, a)``: directly (the
+    paper's instant rotors, ``tau_m = 0``) or through the rotor lag."""
+    ts = params.torque_scale
+    if tau_m > 0.0:
+        acting = _declare_rotor_lag(m, dt, tau_m, cmd)
+        _declare_dynamics(m, params, dt, lambda m, s, a: ts[a] * acting(m, s, a))
+    else:
+        _declare_dynamics(m, params, dt, lambda m, s, a: ts[a] * cmd(m, s, a))
+
+
+def _declare_rotor_lag(m: pyo.ConcreteModel, dt: float, tau_m: float, cmd):
+    """Lagged actual torques (lag-aware option); returns the torque acting over stage s.
+
+    Exact discretisation of the lag on squared speeds, hence on the torques
+    M[1:] Omega^2 (a stuck rotor's constant share is a fixed point of it):
+    u_act(s+1) = a u_act(s) + (1 - a) cmd(s), a = exp(-dt / tau_m), and the
+    mean over the stage, c u_act(s) + (1 - c) cmd(s), drives (18b).
+    ``cmd(m, s, a)`` is the scaled commanded torque.
+    """
+    a_dec, c_mean = decay(dt, tau_m), mean_weight(dt, tau_m)
+    m.tau_m = tau_m  # [s] assumed motor time constant
+    m.u_act0 = pyo.Param(m.A, mutable=True, initialize=0.0)  # predicted actual torques, scaled
+    m.u_act = pyo.Var(m.K, m.A, initialize=0.0)
+
+    def _lag(m, s, a):
+        return m.u_act[s + 1, a] - a_dec * m.u_act[s, a] - (1.0 - a_dec) * cmd(m, s, a) == 0
+
+    m.u_act_dyn = pyo.Constraint(m.Kin, m.A, rule=_lag)  # rotor lag, docs/real_motors.md
+    m.u_act_init = pyo.Constraint(m.A, rule=lambda m, a: m.u_act[0, a] - m.u_act0[a] == 0)
+    return lambda m, s, a: c_mean * m.u_act[s, a] + (1.0 - c_mean) * cmd(m, s, a)
+
+
 def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings) -> None:
     """Cost (19)/(28) in the reading D4 of docs/nmpc.md."""
     Q = settings.Q_eta
@@ -139,7 +182,9 @@ def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings) -> None:
 
 
 # ------------------------------------------------------------------ healthy NMPC
-def build_healthy_model(params: QuadParams, settings: NMPCSettings) -> pyo.ConcreteModel:
+def build_healthy_model(
+    params: QuadParams, settings: NMPCSettings, tau_m: float = 0.0
+) -> pyo.ConcreteModel:
     """Healthy attitude NMPC (19)-(20).
 
     Parameters
@@ -147,6 +192,8 @@ def build_healthy_model(params: QuadParams, settings: NMPCSettings) -> pyo.Concr
     params : QuadParams
     settings : NMPCSettings
         Horizon N_p, diagonal weights on (phi, theta, psi), prediction step.
+    tau_m : float
+        Assumed motor time constant [s]; > 0 adds the rotor lag (lag-aware option).
 
     Returns
     -------
@@ -164,8 +211,8 @@ def build_healthy_model(params: QuadParams, settings: NMPCSettings) -> pyo.Concr
     # ---- decision variables: scaled torques u(s) = tau(s) / torque_scale (D3)
     m.u = pyo.Var(m.Kin, m.C, initialize=0.0)
 
-    # ---- dynamics (18)
-    _declare_dynamics(m, params, settings.dt, lambda m, s, a: ts[a] * m.u[s, a])
+    # ---- dynamics (18), through the rotor lag in the lag-aware option
+    _declare_torque_path(m, params, settings.dt, tau_m, lambda m, s, a: m.u[s, a])
 
     # ---- constraints (20): 0 <= M^-1 [T_r; tau(s)] / Omega_max^2 <= 1
     G = params.M_inv / params.Omega_max_sq
@@ -185,7 +232,7 @@ def build_healthy_model(params: QuadParams, settings: NMPCSettings) -> pyo.Concr
 
 # ------------------------------------------------------------------ fault NMPC
 def build_fault_model(
-    params: QuadParams, settings: NMPCSettings, rotor: int
+    params: QuadParams, settings: NMPCSettings, rotor: int, tau_m: float = 0.0
 ) -> pyo.ConcreteModel:
     """Attitude NMPC under fault (23)-(28) for stuck rotor ``rotor`` (1-based).
 
@@ -196,6 +243,9 @@ def build_fault_model(
         Horizon N_f, diagonal weights on (phi, theta).
     rotor : int
         Stuck rotor i, 1..4.
+    tau_m : float
+        Assumed motor time constant [s]; > 0 adds the rotor lag of the healthy
+        rotors (lag-aware option; the stuck one is held).
 
     Returns
     -------
@@ -217,11 +267,11 @@ def build_fault_model(
     m.u = pyo.Var(m.Kin, m.C, initialize=0.0)
     m.u_psi = pyo.Var(m.Kin, initialize=0.0)
 
-    # ---- dynamics (18), yaw torque from (26)
-    def _tau(m, s, a):
-        return ts[a] * (m.u[s, a] if a < 2 else m.u_psi[s])
+    # ---- dynamics (18), yaw torque from (26), through the rotor lag in the lag-aware option
+    def _cmd(m, s, a):
+        return m.u[s, a] if a < 2 else m.u_psi[s]
 
-    _declare_dynamics(m, params, settings.dt, _tau)
+    _declare_torque_path(m, params, settings.dt, tau_m, _cmd)
     k = fa.yaw_gain  # M_{4,!i} Mhat_!i^-1, per [T, tau_phi, tau_theta]
     c_alpha = 4.0 * fa.M4_i / ts[2]  # (26) 4 M_{4,i}, scaled
 
@@ -283,7 +333,8 @@ def rollout_guess(
     Returns
     -------
     dict
-        ``u`` (N, n_c), ``eta`` and ``omega`` (N+1, 3), ``u_psi`` (N,) for faults.
+        ``u`` (N, n_c), ``eta`` and ``omega`` (N+1, 3), ``u_psi`` (N,) for faults,
+        ``u_act`` (N+1, 3) for the lag-aware models (from the Param ``u_act0``).
         The rollout stops growing where the pitch would leave the bound (D13).
     """
     N = m.N
@@ -299,10 +350,22 @@ def rollout_guess(
     eta = np.zeros((N + 1, 3))
     omega = np.zeros((N + 1, 3))
     eta[0], omega[0] = eta0, omega0
+    acting = _lag_rollout(m, tau / ts, out) if hasattr(m, "u_act") else None
     for s in range(N):
-        e, w = euler_step(params, m.dt, eta[s], omega[s], tau)
+        e, w = euler_step(params, m.dt, eta[s], omega[s], tau if acting is None else acting[s] * ts)
         if not np.all(np.isfinite(e)) or abs(e[1]) > 0.95 * PITCH_BOUND:
             e, w = eta[s].copy(), omega[s].copy()
         eta[s + 1], omega[s + 1] = e, w
     out["eta"], out["omega"] = eta, omega
     return out
+
+
+def _lag_rollout(m: pyo.ConcreteModel, cmd: np.ndarray, out: dict) -> np.ndarray:
+    """Lagged torques of the guess (scaled): ``out["u_act"]`` and the acting ones per stage."""
+    a_dec, c_mean = decay(m.dt, m.tau_m), mean_weight(m.dt, m.tau_m)
+    ua = np.zeros((m.N + 1, 3))
+    ua[0] = [pyo.value(m.u_act0[a]) for a in m.A]
+    for s in range(m.N):
+        ua[s + 1] = a_dec * ua[s] + (1.0 - a_dec) * cmd
+    out["u_act"] = ua
+    return c_mean * ua[:-1] + (1.0 - c_mean) * cmd

@@ -91,3 +91,15 @@ def test_fallback_from_an_infeasible_previous_torque_on_the_other_side(failing):
     assert abs(d[0] * e[1] - d[1] * e[0]) <= 1e-9 * np.dot(d, d)
     assert 0.0 < np.dot(e, d) / np.dot(d, d) < 1.0
     assert np.max(A @ tau2 - c) > -1e-6 * P.Omega_max_sq
+
+
+def test_chebyshev_centre_of_a_set_away_from_the_origin():
+    # the box [-3, -1] x [-5, -1]: centre (-2, -3) in coordinates scaled by (1, 2), radius 1;
+    # the centre's coordinates are free (not the LP's default x >= 0)
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    c = np.array([-1.0, 3.0, -1.0, 5.0])
+    ctr = al.chebyshev_centre(A, c, scale=np.array([1.0, 2.0]))
+    np.testing.assert_allclose(ctr.x, [-2.0, -3.0], atol=1e-9)
+    assert ctr.radius == pytest.approx(1.0, abs=1e-9)
+    plain = al.chebyshev_centre(A, c)  # unscaled: the ball of radius 1 fits, along x
+    assert plain.radius == pytest.approx(1.0, abs=1e-9) and plain.x[0] == pytest.approx(-2.0)

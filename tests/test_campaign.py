@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from quadftc_pyomo.campaign import engine
-from quadftc_pyomo.campaign.cases import baseline_keys, case_hash, expand, fdi_has_mode
+from quadftc_pyomo.campaign.cases import case_hash, expand
 from quadftc_pyomo.campaign.spec import CampaignError, campaign_from_dict, load_campaign
 from quadftc_pyomo.campaign.store import Store, read_rows
 
@@ -29,8 +29,7 @@ def test_product_of_axes_with_a_range_and_a_zip():
     c = _campaign({"rotor": [1, 2], "alpha": {"start": 0.0, "stop": 1.0, "step": 0.05},
                    "fault_time": [0.3, 0.6], "seed": [1, 2]}, zip=[["fault_time", "seed"]],
                   duration_after_fault=0.2)
-    cases, skipped = expand(c)
-    assert skipped == 0
+    cases = expand(c)
     assert len(cases) == 2 * 21 * 2  # fault_time and seed vary together
     alphas = sorted({x.scenario["faults"][0]["alpha"] for x in cases})
     assert alphas[3] == 0.15 and alphas[-1] == 1.0 and len(alphas) == 21
@@ -45,7 +44,7 @@ def test_second_event_variant_and_dotted_axes():
                    "second_event": ["none", {"after": 0.2, "rotor": 2}],
                    "variant": {"paper": {}, "inv": {"controller.position.inversion": "attitude"}},
                    "controller.fault.horizon": [6, 8]})
-    cases, _ = expand(c)
+    cases = expand(c)
     assert len(cases) == 2 * 2 * 2
     second = [x for x in cases if len(x.scenario["faults"]) == 2][0].scenario["faults"][1]
     assert second == {"t": 0.6, "rotor": 2, "alpha": 0.6}  # alpha inherited from the first
@@ -58,28 +57,23 @@ def test_hash_follows_the_resolved_scenario_not_its_spelling():
     a = _campaign({"alpha": [0.5], "rotor": [1], "fault_time": [0.5]})
     b = campaign_from_dict({"name": "other", "base": {**BASE, "rates": {"plant_hz": 1000}},
                             "axes": {"rotor": [1], "alpha": [0.5], "fault_time": [0.5]}}, "b")
-    (ca,), _ = expand(a)
-    (cb,), _ = expand(b)
+    (ca,) = expand(a)
+    (cb,) = expand(b)
     assert ca.hash == cb.hash  # same run: default written out, name and axis order aside
     changed = campaign_from_dict({"name": "t", "base": {**BASE, "controller": {
         "fault": {"horizon": 9}}}, "axes": {"rotor": [1], "alpha": [0.5], "fault_time": [0.5]}},
         "c")
-    (cc,), _ = expand(changed)
+    (cc,) = expand(changed)
     assert cc.hash != ca.hash  # a changed base reruns
     assert case_hash(ca.scenario) == ca.hash
 
 
-def test_baselines_map_to_the_schema():
-    if fdi_has_mode():
-        assert baseline_keys("no_ftc") == {"fdi.mode": "observe"}
-        assert baseline_keys("oracle") == {"fdi.mode": "oracle"}
-    else:
-        assert baseline_keys("paper") == {"fdi.enabled": True}
-        assert baseline_keys("no_ftc") == {"fdi.enabled": False}
-        assert baseline_keys("oracle") is None  # TODO(issue 10) until fdi.mode lands
-    cases, skipped = expand(_campaign({"baseline": ["paper", "no_ftc", "oracle"],
+def test_baselines_map_to_fdi_mode():
+    cases = expand(_campaign({"baseline": ["paper", "no_ftc", "oracle"],
                                        "rotor": [1], "alpha": [0.5], "fault_time": [0.5]}))
-    assert len(cases) + skipped == 3 and skipped == (0 if fdi_has_mode() else 1)
+    assert [x.scenario["fdi"]["mode"] for x in cases] == ["paper", "observe", "oracle"]
+    assert [engine.scenario_columns(x)["baseline"] for x in cases] == ["paper", "no_ftc",
+                                                                         "oracle"]
 
 
 @pytest.mark.parametrize("axes, top, words", [
@@ -173,7 +167,7 @@ class _FakeExecutor:
 
 def test_resume_neither_reruns_nor_duplicates_and_redoes_the_interrupted(tmp_path, monkeypatch):
     c = load_campaign(ROOT / "campaigns" / "tiny.yaml")
-    cases, _ = expand(c)
+    cases = expand(c)
     first = _FakeExecutor(limit=3)
     monkeypatch.setattr(engine, "_executor", lambda *a: first)
     r1 = engine.run_campaign(c, tmp_path)
@@ -186,3 +180,42 @@ def test_resume_neither_reruns_nor_duplicates_and_redoes_the_interrupted(tmp_pat
     assert r2.n_done_before == 3 and len(r2.rows) == len(cases)
     lines = (tmp_path / "rows.jsonl").read_text().splitlines()
     assert len(lines) == len(cases) == len({json.loads(x)["hash"] for x in lines})
+
+
+def _stub_feasibility(monkeypatch):
+    """quadftc_pyomo/feasibility.py with a known answer (tests the plumbing, not the analysis)."""
+    from quadftc_pyomo import feasibility
+
+    monkeypatch.setattr(feasibility, "alpha_range", lambda params, traj, rotor, t0, t1:
+                        (0.4, 0.8) if rotor == 1 else None)
+    monkeypatch.setattr(feasibility, "harmless", lambda params, traj, rotor, alpha, t, beta:
+                        abs(alpha - 0.67) < 0.02)
+
+
+def test_classes_and_disagreements_with_their_causes(monkeypatch):
+    import pandas as pd
+
+    from quadftc_pyomo.campaign.analysis import classify, disagreements
+
+    _stub_feasibility(monkeypatch)
+    c = _campaign({"rotor": [1, 2], "alpha": [0.3, 0.6, 0.67], "fault_time": [0.5]})
+    cases = expand(c)
+    rows = pd.DataFrame([{"hash": x.hash, "rotor": x.scenario["faults"][0]["rotor"],
+                          "alpha_true": x.scenario["faults"][0]["alpha"], "t_fault": 0.5,
+                          "baseline": "paper", "outcome": "completed", "t_end_s": 1.0,
+                          "detected": True, "rotor_isolated": 1, "delay_s": 0.01,
+                          "alpha_error": 0.0, "solver_failures": 0, "t_loss_s": None,
+                          "beta_for_window": 0.5, "loss_of_control": False} for x in cases])
+    rows.loc[1, "rotor_isolated"] = 3  # rotor 1 at 0.6: recoverable, but the wrong rotor
+    cls = classify(rows, {x.hash: x.scenario for x in cases})
+    rows = rows.merge(cls, on="hash")
+    assert list(rows["fault_class"]) == ["unrecoverable", "recoverable", "harmless",
+                                         "unrecoverable", "unrecoverable", "harmless"]
+    dis = disagreements(rows, beta=0.01).set_index(["rotor", "alpha_true"])
+    assert dis.loc[(1, 0.6), "cause"] == "isolated rotor 3 instead of rotor 1"
+    # unrecoverable but kept control: listed with the analysis's range
+    assert dis.loc[(1, 0.3), "cause"].startswith("analysis conservative: alpha = 0.300 outside "
+                                                 "[0.400, 0.800]")
+    assert dis.loc[(2, 0.6), "cause"].startswith("analysis conservative")
+    assert len(dis) == 4  # the harmless cases are not misses
+    assert not (dis["cause"] == "unknown").any()

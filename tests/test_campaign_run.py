@@ -28,7 +28,7 @@ def _rows(run):
 
 def test_a_killed_worker_is_one_failed_row_and_the_rest_complete(tmp_path):
     c = load_campaign(TINY)
-    cases, _ = expand(c)
+    cases = expand(c)
     victim = cases[1].hash
     killed = []
 
@@ -52,7 +52,7 @@ def test_a_case_gives_the_summary_of_the_same_scenario_through_run(tmp_path):
     from quadftc_pyomo.runner import run
     from quadftc_pyomo.scenario import scenario_from_dict
 
-    case = expand(load_campaign(TINY))[0][2]
+    case = expand(load_campaign(TINY))[2]
     row = run_case(case.scenario)
     res = run(scenario_from_dict(case.scenario), tmp_path / "run")
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
@@ -74,7 +74,7 @@ def test_pool_and_dask_local_cluster_give_identical_rows(tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
                                   dashboard_address=None, processes=True) as cluster:
         dask = run_campaign(c, tmp_path / "dask", scheduler=cluster.scheduler_address)
-    assert len(pool.rows) == len(expand(c)[0])
+    assert len(pool.rows) == len(expand(c))
     pd.testing.assert_frame_equal(_rows(pool), _rows(dask))  # NaN equals NaN here
     assert (pool.rows["outcome"] == "completed").all()
 
@@ -94,10 +94,26 @@ def test_ctrl_c_keeps_finished_rows_and_a_rerun_finishes_the_campaign(tmp_path):
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     kept = [json.loads(x)["hash"] for x in rows.read_text().splitlines()]
-    n = len(expand(load_campaign(TINY))[0])
+    n = len(expand(load_campaign(TINY)))
     assert 1 <= len(kept) < n and "Traceback" not in err
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     done = [json.loads(x)["hash"] for x in rows.read_text().splitlines()]
     assert done[:len(kept)] == kept and len(done) == len(set(done)) == n
     assert f"{len(kept)} from before" in res.stdout
+
+
+def test_rerun_one_case_by_its_hash_into_a_full_run_folder(tmp_path):
+    case = expand(load_campaign(TINY))[0]
+    res = subprocess.run([sys.executable, "-m", "quadftc_pyomo", "campaign", str(TINY),
+                          "--rerun", case.hash[:8], "--out", str(tmp_path / "one")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    for name in ("log.csv", "fdi.csv", "summary.json", "config.yaml"):
+        assert (tmp_path / "one" / name).exists()
+    s = json.loads((tmp_path / "one" / "summary.json").read_text())
+    assert s["faults"][0]["rotor"] == case.scenario["faults"][0]["rotor"]
+    bad = subprocess.run([sys.executable, "-m", "quadftc_pyomo", "campaign", str(TINY),
+                          "--rerun", "ffffffffffff", "--out", str(tmp_path / "two")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "no case" in bad.stderr

@@ -4,8 +4,9 @@ For each case, :mod:`quadftc_pyomo.feasibility` (item 0 of issue 10) gives
 the range of stuck values alpha for which the trajectory's thrust and torque
 demand from the fault to the end is reachable by the three healthy rotors
 inside [0, Omega_max] under (23)-(25) (``alpha_range``), and whether the
-rotor is stuck near the speed it would have had anyway (``harmless``: no
-residual, no reconfiguration needed). Each case gets a class:
+rotor is stuck near the speed it would have had anyway from the fault to the
+end (``harmless``: no residual over the threshold of (42), no reconfiguration
+needed). Each case gets a class:
 
 * ``harmless``: "not detected, not needed" is then its own class, not a miss;
 * ``recoverable``: alpha inside the range, not harmless;
@@ -81,7 +82,10 @@ def classify(rows: pd.DataFrame, scenarios: dict[str, dict]) -> pd.DataFrame | N
         if key not in ranges:
             ranges[key] = feas.alpha_range(params, traj, rotor, t0, t1)
         rng = ranges[key]
-        harmless = bool(feas.harmless(params, traj, rotor, float(alpha), t0))
+        # no residual from the fault to the end: not detected, and not needed (C2)
+        grid = feas.time_grid(t0, t1)
+        harmless = bool(feas.harmless(params, traj, rotor, float(alpha), grid,
+                                      beta=float(sc["fdi"]["beta"])))
         inside = rng is not None and rng[0] <= float(alpha) <= rng[1]
         cls = "harmless" if harmless else ("recoverable" if inside else "unrecoverable")
         out.append({"hash": r["hash"], "alpha_lo": rng[0] if rng else None,
@@ -95,8 +99,18 @@ def _isolated_right(r) -> bool:
     return bool(r.get("detected")) and not pd.isna(iso) and int(iso) == int(r["rotor"])
 
 
-def cause(r, beta: float) -> str:
-    """Why a ``paper`` case disagrees with the analysis, from its row (docs/campaign.md)."""
+STALE_YAW = 0.5
+"""[rad] yaw turned within one FL period beyond which its inversion (1b)-(2) is out of date
+(the horizontal thrust then points up to ~30 deg off; D14 of docs/decisions.md)."""
+
+
+def cause(r, beta: float, fl_period: float = 0.1, inversion: str = "position") -> str:
+    """Why a ``paper`` case disagrees with the analysis, from its row (docs/campaign.md).
+
+    ``fl_period`` [s] is the FL position period and ``inversion`` where (1b)-(2) is
+    inverted (D14); a yaw spinning faster than :data:`STALE_YAW` per FL period with the
+    paper's inversion is named as the cause of a loss after the right isolation.
+    """
     lost = bool(r.get("loss_of_control"))
     if r["fault_class"] == "unrecoverable":
         lo, hi = r.get("alpha_lo"), r.get("alpha_hi")
@@ -115,13 +129,23 @@ def cause(r, beta: float) -> str:
     if not _isolated_right(r):
         return f"isolated rotor {int(r['rotor_isolated'])} instead of rotor {int(r['rotor'])}"
     if lost:
-        return (f"lost control at t = {r['t_loss_s']:.2f} s after the right isolation "
-                f"(delay {1000 * r['delay_s']:.0f} ms, alpha error {r['alpha_error']:.3f}, "
+        spin = float(r.get("max_yaw_rate_rad_s") or 0.0)
+        what = (f"lost control at t = {r['t_loss_s']:.2f} s after the right isolation (delay "
+                f"{1000 * r['delay_s']:.0f} ms, alpha error {r['alpha_error']:.3f}, "
                 f"{int(r['solver_failures'])} NMPC fallbacks)")
+        if spin * fl_period > STALE_YAW:
+            d14 = "" if inversion == "attitude" else (
+                "; the attitude-rate inversion does not keep control either, "
+                "campaigns/d14_check.yaml")
+            return (f"{what}: yaw spin -- the uncontrolled yaw (28) reaches {spin:.0f} rad/s, "
+                    f"{spin * fl_period:.1f} rad per FL period, so the horizontal thrust the "
+                    f"manoeuvre needs points the wrong way between updates (D14{d14})")
+        return f"{what}: unknown"
     return "unknown"
 
 
-def disagreements(rows: pd.DataFrame, beta: float) -> pd.DataFrame:
+def disagreements(rows: pd.DataFrame, beta: float, fl_period: float = 0.1,
+                  inversion: str = "position") -> pd.DataFrame:  # fmt: skip
     """``paper`` rows whose simulation contradicts their class, each with its cause."""
     if "fault_class" not in rows:
         return rows.iloc[0:0]
@@ -131,5 +155,6 @@ def disagreements(rows: pd.DataFrame, beta: float) -> pd.DataFrame:
     bad_rec = (paper["fault_class"] == "recoverable") & (lost | ~right)
     bad_unrec = (paper["fault_class"] == "unrecoverable") & ~lost & (paper["outcome"] != "error")
     out = paper[bad_rec | bad_unrec].copy()
-    out["cause"] = [cause(r, beta) for _, r in out.iterrows()]
+    out["cause"] = pd.Series([cause(r, beta, fl_period, inversion) for _, r in out.iterrows()],
+                             index=out.index, dtype=object)
     return out

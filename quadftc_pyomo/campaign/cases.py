@@ -20,7 +20,6 @@ each case ends that long after its last fault event. A case is keyed by
 from __future__ import annotations
 
 import copy
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -71,25 +70,13 @@ def case_hash(scenario: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:HASH_CHARS]
 
 
-def fdi_has_mode() -> bool:
-    """True once the scenario schema has ``fdi.mode`` (paper | observe | oracle)."""
-    from ..config import FDISettings
-
-    return "mode" in {f.name for f in dataclasses.fields(FDISettings)}
+BASELINE_MODES = {"paper": "paper", "no_ftc": "observe", "oracle": "oracle"}
+"""Baseline -> ``fdi.mode``: the paper's FTC, the FDI only observing, the fault known at onset."""
 
 
-def baseline_keys(name: str) -> dict | None:
-    """The scenario keys of a baseline, or None if this schema cannot express it.
-
-    With ``fdi.mode``: paper -> ``paper``, no_ftc -> ``observe``, oracle -> ``oracle``.
-    Before it (``fdi.enabled`` only) the oracle cannot be expressed and is skipped.
-    """
-    if fdi_has_mode():
-        return {"fdi.mode": {"paper": "paper", "no_ftc": "observe", "oracle": "oracle"}[name]}
-    # TODO(issue 10): remove this branch once every schema has fdi.mode
-    if name == "oracle":
-        return None
-    return {"fdi.enabled": name == "paper"}
+def baseline_keys(name: str) -> dict:
+    """The scenario keys of a baseline (:data:`BASELINE_MODES`)."""
+    return {"fdi.mode": BASELINE_MODES[name]}
 
 
 # ------------------------------------------------------------------ dotted keys
@@ -143,7 +130,7 @@ def apply_axis(d: dict, name: str, value: Any) -> None:
     elif name == "trajectory":
         d["trajectory"] = copy.deepcopy(value)
     elif name == "baseline":
-        for k, v in (baseline_keys(value) or {}).items():
+        for k, v in baseline_keys(value).items():
             set_key(d, k, v)
     elif name == "seed":
         set_key(d, "noise.seed", value)
@@ -190,8 +177,8 @@ def _points(campaign: Campaign) -> list[list[tuple[str, Any, Any]]]:
             for combo in itertools.product(*factors)]
 
 
-def _resolve(campaign: Campaign, c: Fail, index: int, point: list) -> Case | None:
-    """One case, validated by the scenario schema; None for a baseline this schema lacks."""
+def _resolve(campaign: Campaign, c: Fail, index: int, point: list) -> Case:
+    """One case, validated by the scenario schema."""
     from ..scenario import scenario_from_dict, scenario_to_dict
 
     key = {name: label for name, _, label in point}
@@ -203,8 +190,6 @@ def _resolve(campaign: Campaign, c: Fail, index: int, point: list) -> Case | Non
         for k, v in campaign.overrides.items():
             set_key(d, k, v)
         for axis, value, _ in point:
-            if axis == "baseline" and baseline_keys(value) is None:
-                return None
             apply_axis(d, axis, value)
         if campaign.duration_after_fault is not None and d.get("faults"):
             last = d["faults"][-1].get("t")
@@ -218,8 +203,8 @@ def _resolve(campaign: Campaign, c: Fail, index: int, point: list) -> Case | Non
     return Case(index, key, resolved, case_hash(resolved))
 
 
-def expand(campaign: Campaign) -> tuple[list[Case], int]:
-    """Every case of ``campaign``, validated, and the number of cases skipped.
+def expand(campaign: Campaign) -> list[Case]:
+    """Every case of ``campaign``, validated.
 
     Raises
     ------
@@ -235,15 +220,12 @@ def expand(campaign: Campaign) -> tuple[list[Case], int]:
         c.fail("axes", "the product of the axes is empty")
     if len(points) > MAX_CASES:
         c.fail("axes", f"the product of the axes has {len(points)} cases; at most {MAX_CASES}")
-    cases, skipped, seen = [], 0, {}
+    cases, seen = [], {}
     for index, point in enumerate(points):
         case = _resolve(campaign, c, index, point)
-        if case is None:
-            skipped += 1
-            continue
         if case.hash in seen:
             c.fail("axes", f"{case.describe()} and {seen[case.hash].describe()} are the same "
                            f"scenario; an axis has no effect or repeats a value")
         seen[case.hash] = case
         cases.append(case)
-    return cases, skipped
+    return cases

@@ -60,7 +60,7 @@ def rerun(campaign: Campaign, prefix: str, out: str | None) -> int:
 
     if not out:
         raise UserError("--rerun needs --out: the run folder to write")
-    cases, _ = expand(campaign)
+    cases = expand(campaign)
     hits = [c for c in cases if c.hash.startswith(prefix.lower())] if prefix else []
     if len(hits) != 1:
         why = "no case" if not hits else f"{len(hits)} cases"
@@ -75,23 +75,22 @@ def rerun(campaign: Campaign, prefix: str, out: str | None) -> int:
     return EXIT_CODES[result.outcome]
 
 
-def compare_workers(campaign: Campaign, k: int, workers: int, out: Path) -> dict:
+def compare_workers(campaign: Campaign, cases: list, k: int, workers: int, out: Path) -> dict:
     """Wall time of ``k`` cases spread over the campaign with 1 and with ``workers`` workers.
 
     Each pass runs into a fresh temporary store (worker start-up included), so
     the campaign's own store is untouched; written to ``out/speedup.json``.
     """
     from ..atomic import atomic_write_json
-    from .cases import expand
     from .engine import run_campaign
 
-    cases, _ = expand(campaign)
     subset = cases[::max(1, len(cases) // max(1, k))][:k]
-    timing: dict = {"cases": len(subset), "workers": workers}
+    timing: dict = {"cases": len(subset), "workers": workers, "cores": os.cpu_count(),
+                    "load_before": os.getloadavg()}
     for n in sorted({1, workers}):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            run_campaign(campaign, tmp, workers=n, only=subset)
+            run_campaign(campaign, tmp, workers=n, cases=subset)
             timing[f"wall_s_{n}"] = time.perf_counter() - t0
     timing["per_case_s_1"] = timing["wall_s_1"] / max(1, len(subset))
     timing["speedup"] = timing["wall_s_1"] / timing[f"wall_s_{workers}"]
@@ -101,6 +100,7 @@ def compare_workers(campaign: Campaign, k: int, workers: int, out: Path) -> dict
 
 def campaign_cli(args: argparse.Namespace) -> int:
     """Entry point of the ``campaign`` sub-command; returns the exit code."""
+    from .cases import expand
     from .engine import print_summary, run_campaign
     from .spec import load_campaign
 
@@ -111,21 +111,30 @@ def campaign_cli(args: argparse.Namespace) -> int:
     if args.out is not None and not str(args.out).strip():
         raise UserError("--out must name a folder; got an empty string")
     out = Path(args.out) if args.out else DEFAULT_ROOT / campaign.name
+    cases = expand(campaign)  # every case validated before anything runs
     if args.compare_workers:
         n = workers or os.cpu_count() or 1
-        t = compare_workers(campaign, args.compare_workers, n, _mkdir(out))
+        t = compare_workers(campaign, cases, args.compare_workers, n, _mkdir(out))
         print(f"{t['cases']} cases: {t['wall_s_1']:.1f} s with 1 worker, "
               f"{t[f'wall_s_{n}']:.1f} s with {n}: speed-up {t['speedup']:.2f}")
     run = run_campaign(campaign, out, workers=workers, scheduler=args.scheduler,
-                       progress=not args.quiet and sys.stderr.isatty())  # fmt: skip
+                       progress=not args.quiet and sys.stderr.isatty(), cases=cases)  # fmt: skip
     print_summary(run, out)
     if run.stop_signal is not None:
         return STOP_CODES.get(run.stop_signal, 130)
     if not args.no_report and len(run.rows):
-        from .report import write_report
-
-        write_report(campaign, run, out)
+        _report(campaign, cases, run, out)
     return EXIT_CODES[Outcome.ERROR] if run.n_crashed else 0
+
+
+def _report(campaign: Campaign, cases: list, run, out: Path) -> None:
+    """report.md and the figures; a failure is a warning (the rows are the results)."""
+    from .report import write_report
+
+    try:
+        print(f"report: {write_report(campaign, run, out, cases)}")
+    except Exception as exc:  # optional output, as a run's figures (docs/outputs.md)
+        print(f"warning: report not written: {type(exc).__name__}: {exc}", file=sys.stderr)
 
 
 def _mkdir(out: Path) -> Path:

@@ -21,7 +21,7 @@ import pandas as pd
 from .. import stops
 from ..atomic import atomic_write_json
 from ..stops import StopGuard
-from .cases import Case, expand
+from .cases import BASELINE_MODES, Case, expand
 from .spec import Campaign
 from .store import STORE_VERSION, Store
 
@@ -31,12 +31,12 @@ class CampaignRun:
     """What :func:`run_campaign` did."""
 
     n_cases: int  # cases of the campaign (expressible in this schema)
-    n_skipped: int  # cases this schema cannot express (oracle before fdi.mode)
     n_done_before: int  # cases already in the store
     n_run: int  # rows written by this call
     wall_s: float
     rows: pd.DataFrame  # one row per case of the campaign that has one
     stop_signal: int | None = None
+    load: tuple[float, float, float] = (0.0, 0.0, 0.0)  # load average at the end (1, 5, 15 min)
 
     @property
     def n_crashed(self) -> int:
@@ -50,9 +50,7 @@ def scenario_columns(case: Case) -> dict:
     """Columns every row has, from the case itself: hash, index, axis labels, the fault."""
     sc = case.scenario
     faults = sc.get("faults") or []
-    fdi = sc["fdi"]
-    baseline = ({"paper": "paper", "observe": "no_ftc", "oracle": "oracle"}[fdi["mode"]]
-                if "mode" in fdi else ("paper" if fdi.get("enabled", True) else "no_ftc"))
+    baseline = {v: k for k, v in BASELINE_MODES.items()}[sc["fdi"]["mode"]]
     row = {"hash": case.hash, "index": case.index,
            **{f"case.{k}": v for k, v in case.key.items()},
            "baseline": baseline, "trajectory": sc["trajectory"]["kind"],
@@ -88,7 +86,7 @@ def _progress(total: int, show: bool):
 def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = False,
                  on_start: Callable[[str, int], None] | None = None,
-                 only: list[Case] | None = None) -> CampaignRun:  # fmt: skip
+                 cases: list[Case] | None = None) -> CampaignRun:  # fmt: skip
     """Run every case of ``campaign`` that has no row in ``out`` yet.
 
     Parameters
@@ -104,19 +102,17 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | N
         Show a progress bar (tqdm).
     on_start : callable, optional
         ``on_start(hash, pid)`` when a local worker takes a case (tests).
-    only : list of Case, optional
-        Run these cases of the campaign instead of all of them.
+    cases : list of Case, optional
+        The cases to run, if already expanded (or a subset); default all of the campaign's.
     """
-    cases, skipped = expand(campaign)  # raises before anything is written
-    if only is not None:
-        cases, skipped = list(only), 0
+    cases = expand(campaign) if cases is None else list(cases)  # raises before writing
     executor = _executor(workers or os.cpu_count() or 1, scheduler, campaign.timeout_s)
     store = Store(out)
     t0 = time.perf_counter()
     try:
         done = store.finished()
         todo = [c for c in cases if c.hash not in done]
-        _write_meta(store.out, campaign, cases, skipped, workers, scheduler)
+        _write_meta(store.out, campaign, cases, workers, scheduler)
         by_hash = {c.hash: c for c in cases}
         bar = _progress(len(todo), progress)
         n_run = [0]
@@ -137,14 +133,15 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | N
             bar.close()
         mine = store.frame()
         mine = mine[mine["hash"].isin(by_hash)] if len(mine) else mine
-        return CampaignRun(len(cases), skipped, len(cases) - len(todo), n_run[0],
-                           time.perf_counter() - t0, mine.reset_index(drop=True), signum)
+        return CampaignRun(len(cases), len(cases) - len(todo), n_run[0],
+                           time.perf_counter() - t0, mine.reset_index(drop=True), signum,
+                           os.getloadavg())
     finally:
         store.close()
 
 
-def _write_meta(out: Path, campaign: Campaign, cases: list[Case], skipped: int,
-                workers: int | None, scheduler: str | None) -> None:  # fmt: skip
+def _write_meta(out: Path, campaign: Campaign, cases: list[Case], workers: int | None,
+                scheduler: str | None) -> None:  # fmt: skip
     """``campaign.json``: what the folder holds (the rows are in ``rows.jsonl``)."""
     atomic_write_json(out / "campaign.json", {
         "store_version": STORE_VERSION,
@@ -154,9 +151,6 @@ def _write_meta(out: Path, campaign: Campaign, cases: list[Case], skipped: int,
         "axes": {a.name: list(a.labels) for a in campaign.axes},
         "zip": [list(g) for g in campaign.zips],
         "n_cases": len(cases),
-        "n_skipped": skipped,
-        "skipped_why": ("the oracle baseline needs fdi.mode in the scenario schema"
-                        if skipped else None),
         "executor": scheduler or f"local pool, {workers or os.cpu_count()} workers",
     })
 
@@ -166,9 +160,8 @@ def summary_line(run: CampaignRun) -> str:
     rows = run.rows
     loc = int(rows["loss_of_control"].fillna(False).astype(bool).sum()) if len(rows) else 0
     per = f", {run.wall_s / run.n_run:.2f} s per case" if run.n_run else ""
-    skipped = f", {run.n_skipped} skipped (oracle needs fdi.mode)" if run.n_skipped else ""
     return (f"{len(rows)}/{run.n_cases} cases have a row ({run.n_run} run now, "
-            f"{run.n_done_before} from before{skipped}); {run.n_crashed} crashed, "
+            f"{run.n_done_before} from before); {run.n_crashed} crashed, "
             f"{loc} lost control; {run.wall_s:.1f} s{per}")
 
 

@@ -41,12 +41,18 @@ def _fault_columns(faults: list[dict], j: int) -> dict:
     }
 
 
-def loss_of_control(log: pd.DataFrame, t_fault: float, diverged: bool) -> tuple[bool, float | None]:
-    """Whether and when control was lost at or after ``t_fault`` [s] (module docstring)."""
+def _after(log: pd.DataFrame, t_fault: float) -> tuple[pd.DataFrame, np.ndarray, np.ndarray]:
+    """The log from ``t_fault`` on, its position error [m] and tilt max(abs(phi), abs(theta))."""
     after = log[log["t"] >= t_fault - 1e-9]
     err = np.linalg.norm(after[["x", "y", "z"]].to_numpy() - after[["x_r", "y_r", "z_r"]]
                          .to_numpy(), axis=1)  # fmt: skip
     tilt = np.maximum(np.abs(after["phi"].to_numpy()), np.abs(after["theta"].to_numpy()))
+    return after, err, tilt
+
+
+def loss_of_control(log: pd.DataFrame, t_fault: float, diverged: bool) -> tuple[bool, float | None]:
+    """Whether and when control was lost at or after ``t_fault`` [s] (module docstring)."""
+    after, err, tilt = _after(log, t_fault)
     bad = ~np.isfinite(err) | (err > LOC_POS_ERROR) | (tilt > LOC_TILT)
     if bad.any():
         return True, float(after["t"].to_numpy()[np.argmax(bad)])
@@ -57,12 +63,9 @@ def loss_of_control(log: pd.DataFrame, t_fault: float, diverged: bool) -> tuple[
 
 def _after_fault(log: pd.DataFrame, t_fault: float) -> dict:
     """Tracking RMS and largest tilt from the fault to the end."""
-    after = log[log["t"] >= t_fault - 1e-9]
+    after, err, tilt = _after(log, t_fault)
     if not len(after):
         return {"rms_after_fault_m": None, "max_tilt_deg": None}
-    err = np.linalg.norm(after[["x", "y", "z"]].to_numpy() - after[["x_r", "y_r", "z_r"]]
-                         .to_numpy(), axis=1)  # fmt: skip
-    tilt = np.maximum(np.abs(after["phi"].to_numpy()), np.abs(after["theta"].to_numpy()))
     return {"rms_after_fault_m": float(np.sqrt(np.mean(err**2))),
             "max_tilt_deg": float(np.rad2deg(tilt.max()))}
 

@@ -5,13 +5,15 @@ Figures (PNG, in the campaign folder):
 * ``heatmap_<metric>.png``: rotor x alpha, one panel per fault time (columns)
   and baseline (rows), for the tracking RMS after the fault, the detection
   delay and loss of control; the analytic feasibility range of each rotor is
-  drawn as a bracket on its row once :mod:`quadftc_pyomo.feasibility` exists;
+  drawn as a bracket on its row, and harmless cases are ringed
+  (:mod:`.analysis`);
 * ``baselines.png``: the paper's FTC against ``no_ftc`` and ``oracle`` per alpha.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +32,17 @@ HEATMAPS = (
 """(column, title, scale, colour map) of each heatmap figure."""
 
 
+def _numeric(col: pd.Series) -> pd.Series:
+    """A column as floats: booleans as 0/1, missing values as NaN."""
+    return pd.to_numeric(col.map(lambda v: float(v) if v is not None else np.nan),
+                         errors="coerce")
+
+
 def _grid(rows: pd.DataFrame, column: str, scale: float) -> tuple[np.ndarray, list, list]:
     """rotor x alpha matrix of ``column`` (mean over any other axis)."""
     rotors = sorted(rows["rotor"].dropna().unique())
     alphas = sorted(rows["alpha"].dropna().unique(), key=float)
-    vals = pd.to_numeric(rows[column].astype("float64", errors="ignore"), errors="coerce")
+    vals = _numeric(rows[column])
     table = (rows.assign(_v=vals * scale).pivot_table(index="rotor", columns="alpha",
                                                       values="_v", aggfunc="mean"))  # fmt: skip
     return table.reindex(index=rotors, columns=alphas).to_numpy(float), rotors, alphas
@@ -55,6 +63,15 @@ def _bracket(ax, feas: pd.DataFrame | None, rotors: list, alphas: list) -> None:
         ax.plot([x0, x0, x1, x1], [i + 0.35, i + 0.45, i + 0.45, i + 0.35], color="white", lw=1.5)
 
 
+def _mark_harmless(ax, sub: pd.DataFrame, rotors: list, alphas: list) -> None:
+    """A white ring on each harmless case (not detected, not needed)."""
+    h = sub[sub["fault_class"] == "harmless"]
+    if len(h):
+        xs = [alphas.index(a) for a in h["alpha"]]
+        ys = [rotors.index(r) for r in h["rotor"]]
+        ax.scatter(xs, ys, s=14, facecolors="none", edgecolors="white", linewidths=0.8)
+
+
 def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str, path: Path):
     """One figure: panels per baseline (rows) and fault time (columns)."""
     import matplotlib
@@ -66,16 +83,20 @@ def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str
     times = sorted(rows["t_fault"].dropna().unique())
     fig, axes = plt.subplots(len(bases), len(times), figsize=(4.2 * len(times), 1.9 * len(bases)
                                                               + 0.6), squeeze=False)  # fmt: skip
-    finite = pd.to_numeric(rows[column], errors="coerce") * scale
+    cm = matplotlib.colormaps[cmap].copy()
+    cm.set_bad("0.85")  # undefined cells in light grey
+    finite = _numeric(rows[column]) * scale
     vmax = float(np.nanmax(finite)) if finite.notna().any() else 1.0
     for i, b in enumerate(bases):
         for j, t in enumerate(times):
             ax = axes[i][j]
             sub = rows[(rows["baseline"] == b) & (rows["t_fault"] == t)]
             grid, rotors, alphas = _grid(sub, column, scale)
-            im = ax.imshow(grid, aspect="auto", cmap=cmap, vmin=0.0, vmax=vmax or 1.0,
+            im = ax.imshow(grid, aspect="auto", cmap=cm, vmin=0.0, vmax=vmax or 1.0,
                            origin="lower", interpolation="nearest")  # fmt: skip
-            _bracket(ax, sub if "alpha_lo" in sub else None, rotors, alphas)
+            if "alpha_lo" in sub:
+                _bracket(ax, sub, rotors, alphas)
+                _mark_harmless(ax, sub, rotors, alphas)
             ax.set_yticks(range(len(rotors)), [f"rotor {int(r)}" for r in rotors], fontsize=7)
             ticks = range(0, len(alphas), max(1, len(alphas) // 5))
             ax.set_xticks(list(ticks), [f"{float(alphas[k]):.2f}" for k in ticks], fontsize=7)
@@ -83,7 +104,8 @@ def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str
             if i == len(bases) - 1:
                 ax.set_xlabel("stuck value alpha", fontsize=7)
     fig.colorbar(im, ax=axes, shrink=0.8, label=title)
-    fig.suptitle(f"{title}; grey: undefined (not detected, or crashed)", fontsize=9)
+    fig.suptitle(f"{title}; grey: undefined (not detected, or crashed); white bracket: alpha "
+                 "range the analysis calls recoverable; ring: harmless", fontsize=9)
     atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
     return path
@@ -130,16 +152,14 @@ def _cell(v) -> str:
     return str(v)
 
 
-def _scenarios(campaign) -> dict:
-    cases, _ = expand(campaign)
-    return {c.hash: c.scenario for c in cases}
+def write_report(campaign, run, out: str | Path, cases: list | None = None) -> Path:
+    """Write ``results.csv``, the figures and ``report.md`` of a campaign; returns report.md.
 
-
-def write_report(campaign, run, out: str | Path) -> Path:
-    """Write ``results.csv``, the figures and ``report.md`` of a campaign; returns report.md."""
+    ``cases``: the campaign's cases, if already expanded.
+    """
     out = Path(out)
     rows = run.rows.copy()
-    scenarios = _scenarios(campaign)
+    scenarios = {c.hash: c.scenario for c in (expand(campaign) if cases is None else cases)}
     classes = classify(rows, scenarios)
     if classes is not None:
         rows = rows.merge(classes, on="hash", how="left")
@@ -147,8 +167,10 @@ def write_report(campaign, run, out: str | Path) -> Path:
     figs = [heatmap(rows, *spec, out / f"heatmap_{spec[0]}.png") for spec in HEATMAPS
             if spec[0] in rows]
     figs.append(baselines_plot(rows, out / "baselines.png"))
-    beta = float(next(iter(scenarios.values()))["fdi"]["beta"]) if scenarios else 0.01
-    text = render(campaign, run, rows, classes is not None, beta, figs, out)
+    first = next(iter(scenarios.values()))
+    loop = (float(first["fdi"]["beta"]), 1.0 / float(first["rates"]["position_hz"]),
+            first["controller"]["position"]["inversion"])  # beta, FL period, D14
+    text = render(campaign, run, rows, classes is not None, loop, figs, out)
     return atomic_write_text(out / "report.md", text)
 
 
@@ -164,7 +186,9 @@ def _outcomes(rows: pd.DataFrame) -> pd.DataFrame:
 def _timing(run, out: Path) -> list[str]:
     rows = run.rows
     lines = [f"- this call: {run.n_run} cases run in {run.wall_s:.1f} s wall "
-             f"({run.n_done_before} found in the store)"]
+             f"({run.n_done_before} found in the store); load average at the end "
+             f"{run.load[0]:.1f} / {run.load[1]:.1f} / {run.load[2]:.1f} (1 / 5 / 15 min) on "
+             f"{os.cpu_count()} cores (other work on the machine slows the cases)"]
     if len(rows):
         lines.append(f"- per case (worker wall time, model building included): mean "
                      f"{rows['wall_s'].mean():.2f} s, max {rows['wall_s'].max():.2f} s; "
@@ -175,11 +199,12 @@ def _timing(run, out: Path) -> list[str]:
         n = t["workers"]
         lines.append(f"- speed-up, {t['cases']} cases spread over the campaign, measured in "
                      f"this run: {t['wall_s_1']:.1f} s with 1 worker, {t[f'wall_s_{n}']:.1f} s "
-                     f"with {n} workers: {t['speedup']:.2f}x")
+                     f"with {n} workers: {t['speedup']:.2f}x (load average before: "
+                     f"{t.get('load_before', [float('nan')])[0]:.1f})")
     return lines
 
 
-def _analysis(rows: pd.DataFrame, beta: float) -> list[str]:
+def _analysis(rows: pd.DataFrame, loop: tuple) -> list[str]:
     counts = rows[rows["baseline"] == "paper"]["fault_class"].value_counts()
     lines = ["Classes of the `paper` cases: " + ", ".join(
         f"{c} {int(counts.get(c, 0))}" for c in CLASSES) + ".", ""]
@@ -187,30 +212,27 @@ def _analysis(rows: pd.DataFrame, beta: float) -> list[str]:
     quiet = int((~harmless["detected"].fillna(False).astype(bool)).sum())
     lines.append(f"Harmless faults (stuck near the speed the rotor had anyway): {len(harmless)}; "
                  f"{quiet} of them not detected -- not detected, not needed, not a miss.")
-    dis = disagreements(rows, beta)
+    dis = disagreements(rows, *loop)
     rec = dis[dis["fault_class"] == "recoverable"]
     lines += ["", f"**Recoverable (and not harmless) cases where the paper's FTC fails to "
                   f"isolate the right rotor or loses control: {len(rec)}**; unknown cause: "
-                  f"{int((dis['cause'] == 'unknown').sum())}.", ""]
+                  f"{sum(str(c).endswith('unknown') for c in dis.get('cause', []))}.", ""]
     if len(dis):
         cols = ["hash", "rotor", "alpha", "t_fault", "fault_class", "cause"]
         lines.append(_table(dis[cols]))
     return lines
 
 
-def render(campaign, run, rows: pd.DataFrame, analysed: bool, beta: float, figs, out) -> str:
+def render(campaign, run, rows: pd.DataFrame, analysed: bool, loop: tuple, figs, out) -> str:
     """The text of ``report.md``."""
     parts = [f"# Campaign {campaign.name}", "", campaign.description, "",
              f"Source: `{campaign.source}`; {len(rows)} of {run.n_cases} cases have a row; "
              f"{run.n_crashed} crashed. Rows: `rows.jsonl` (also `results.csv`); columns and "
              "the definition of loss of control: docs/campaign.md.", ""]
-    if run.n_skipped:
-        parts += [f"{run.n_skipped} `oracle` cases skipped: the scenario schema has no "
-                  "`fdi.mode` yet.", ""]
     parts += ["## Outcomes per baseline", "", _table(_outcomes(rows)), "",
               "## Time", "", *_timing(run, Path(out)), "", "## Simulation against analysis", ""]
     if analysed:
-        parts += _analysis(rows, beta)
+        parts += _analysis(rows, loop)
     else:
         parts.append("The feasibility analysis (quadftc_pyomo/feasibility.py) is not "
                      "available yet: no boundary, classes or disagreements.")

@@ -16,6 +16,7 @@ help:
 	@echo "make docs       - regenerate the generated tables of docs/"
 	@echo "make timings    - solver-timing benchmark (results/timings.md)"
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
+	@echo "make real-motors - rotor-lag study (results/real_motors.md, ~3 min on 2 cores)"
 	@echo "make campaign   - fault campaign campaigns/stuck_grid.yaml (results/campaigns/stuck_grid/)"
 
 $(STAMP): pyproject.toml
@@ -60,6 +61,9 @@ timings: $(BENCH_STAMP)
 campaign: $(STAMP)
 	$(PY) -m quadftc_pyomo campaign campaigns/stuck_grid.yaml --out results/campaigns/stuck_grid \
 		--compare-workers 40
+
+real-motors: $(STAMP)
+	$(PY) -m quadftc_pyomo.real_motors --out results
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -136,25 +136,16 @@ def dynamics(params: QuadParams, x: np.ndarray, speeds: np.ndarray) -> np.ndarra
 
 def _rk4(x: list[float], dt: float, consts: tuple) -> list[float]:
     """One classical RK4 step of :func:`_rhs` with constant inputs ``consts``."""
-    h2 = 0.5 * dt
-    k1 = _rhs(x, *consts)
-    k2 = _rhs([xi + h2 * ki for xi, ki in zip(x, k1, strict=True)], *consts)
-    k3 = _rhs([xi + h2 * ki for xi, ki in zip(x, k2, strict=True)], *consts)
-    k4 = _rhs([xi + dt * ki for xi, ki in zip(x, k3, strict=True)], *consts)
-    h6 = dt / 6.0
-    return [
-        xi + h6 * (a + 2.0 * (b + c) + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
-    ]
+    return _rk4_stages(x, dt, consts, consts, consts)
 
 
-def _rk4_lagged(x: list[float], dt: float, body: tuple, wrenches: tuple) -> list[float]:
-    """RK4 step of :func:`_rhs` with the wrench at the stage times 0, dt/2, dt."""
+def _rk4_stages(x: list[float], dt: float, c0: tuple, cm: tuple, c1: tuple) -> list[float]:
+    """One RK4 step of :func:`_rhs` with the inputs ``c0``, ``cm``, ``c1`` at 0, dt/2, dt."""
     h2 = 0.5 * dt
-    w0, wm, w1 = (body + w for w in wrenches)
-    k1 = _rhs(x, *w0)
-    k2 = _rhs([xi + h2 * ki for xi, ki in zip(x, k1, strict=True)], *wm)
-    k3 = _rhs([xi + h2 * ki for xi, ki in zip(x, k2, strict=True)], *wm)
-    k4 = _rhs([xi + dt * ki for xi, ki in zip(x, k3, strict=True)], *w1)
+    k1 = _rhs(x, *c0)
+    k2 = _rhs([xi + h2 * ki for xi, ki in zip(x, k1, strict=True)], *cm)
+    k3 = _rhs([xi + h2 * ki for xi, ki in zip(x, k2, strict=True)], *cm)
+    k4 = _rhs([xi + dt * ki for xi, ki in zip(x, k3, strict=True)], *c1)
     h6 = dt / 6.0
     return [
         xi + h6 * (a + 2.0 * (b + c) + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True)
@@ -322,7 +313,7 @@ class Plant:
         mid, end = lag_speeds(now, target, 0.5 * h, tau), lag_speeds(now, target, h, tau)
         p = self.params
         wrenches = (_wrench(p, now), _wrench(p, mid), _wrench(p, end))
-        self._x = _rk4_lagged(self._x, h, self._c, wrenches)
+        self._x = _rk4_stages(self._x, h, *(self._c + w for w in wrenches))  # wrench at 0, h/2, h
         self._speeds = np.sqrt(mean_sq_speeds(now, target, h, tau))
         self._now = end
         self._k += 1

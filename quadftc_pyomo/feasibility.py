@@ -32,6 +32,7 @@ from .position import invert_acceleration
 
 DEMAND_STEP = 0.01  # [s] grid of the checks: the paper's attitude period (Sec. 4)
 DIFF_STEP = 1e-3  # [s] central-difference step on the angle references
+ROUNDING = 1e-12  # [-] of (Omega / Omega_max)^2: rounding of M^-1 products, far below a rotor's
 DEFAULT_BETA = FDISettings().beta  # [-] threshold ratio of (42), paper Sec. 4
 
 __all__ = ["Demand", "demand", "healthy_speeds_sq", "check_flyable", "alpha_range", "harmless",
@@ -169,8 +170,13 @@ def check_flyable(params: QuadParams, trajectory, t_grid: np.ndarray) -> str | N
 
 def _alpha_sq_bounds(c_lo: np.ndarray, c_hi: np.ndarray, d: np.ndarray
                      ) -> tuple[float, float]:
-    """Range of a = alpha^2 with 0 <= c - d a <= 1 for every row of c in [c_lo, c_hi] (23)."""
+    """Range of a = alpha^2 with 0 <= c - d a <= 1 for every row of c in [c_lo, c_hi] (23).
+
+    Bounds are widened by :data:`ROUNDING`, so that a rotor at exactly 0 or
+    Omega_max by (23) (e.g. the opposite rotor at alpha = 0 in hover) is inside.
+    """
     lo, hi = 0.0, 1.0
+    c_lo, c_hi = c_lo + ROUNDING, c_hi - ROUNDING
     for j, dj in enumerate(d):
         if abs(dj) < 1e-12:  # this rotor does not see the stuck one
             ok = np.all(c_lo[:, j] >= 0.0) and np.all(c_hi[:, j] <= 1.0)

@@ -15,6 +15,7 @@ import pytest
 from quadftc_pyomo.config import HOLD, FaultEvent, Scenario
 from quadftc_pyomo.errors import ScenarioError
 from quadftc_pyomo.scenario import (
+    SCHEMA_VERSION,
     dump_scenario,
     load_scenario,
     scenario_from_dict,
@@ -252,8 +253,9 @@ BAD = [
      ["duration", "got a string ('1:30')"]),
     ("yes_is_a_string", "name: a\nduration: 4\nfdi: {mode: yes}\n",
      ["fdi.mode", "paper, observe, oracle", "a string ('yes')"]),
-    ("newer_schema", "schema_version: 3\nname: a\nnew_key: 1\n",
-     ["schema_version", "schema version 3", "up to 2", "update the package"]),
+    ("newer_schema", f"schema_version: {SCHEMA_VERSION + 1}\nname: a\nnew_key: 1\n",
+     ["schema_version", f"schema version {SCHEMA_VERSION + 1}", f"up to {SCHEMA_VERSION}",
+      "update the package"]),
     ("nul_byte", "name: a\x00\nduration: 4\n", ["unacceptable character #x0000"]),
     # issue 10: vehicle, trajectory kinds, feasibility
     ("vehicle_mass_zero", "name: a\nduration: 4\nvehicle: {m: 0}\n", ["vehicle.m", "(0, inf) kg"]),
@@ -388,3 +390,27 @@ def test_position_inversion_option(tmp_path):
     bad.write_text("name: inv\nduration: 1.0\ncontroller:\n  position: {inversion: fast}\n")
     with pytest.raises(ScenarioError, match=r"controller\.position\.inversion.*position, attitude"):
         load_scenario(bad)
+
+
+# ------------------------------------------------ the loop reads vehicle and fdi.mode
+def test_loop_flies_the_scenarios_vehicle_and_fdi_mode(tmp_path):
+    from quadftc_pyomo.ftc import FaultTolerantController
+    from quadftc_pyomo.params import QuadParams
+    from quadftc_pyomo.simulation import ClosedLoop
+
+    sc = load_scenario(_write(tmp_path, """\
+        name: oracle
+        duration: 0.5
+        vehicle: {m: 0.03, Omega_max: 23000}
+        fdi: {mode: oracle}
+        faults: [{t: 0.2, rotor: 3, alpha: 0.7}]
+        """, "o.yaml"))
+    ctrl = FaultTolerantController.from_scenario(sc)
+    assert ctrl.oracle and ctrl.params == QuadParams(m=0.03, Omega_max=23000.0)
+    assert not FaultTolerantController.from_scenario(replace(sc, fdi=replace(
+        sc.fdi, mode="observe"))).oracle
+    res = ClosedLoop(sc).run()
+    assert res.params == ctrl.params
+    (ev,) = res.events  # the oracle: reconfigured at the first control step from the fault on
+    assert (ev.rotor, ev.t_detect, ev.t_applied) == (3, pytest.approx(0.2), pytest.approx(0.2))
+    assert ev.alpha_estimated == pytest.approx(0.7, rel=1e-12)

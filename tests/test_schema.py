@@ -86,8 +86,8 @@ def test_config_yaml_round_trip_with_schema_version(tmp_path, path):
 def test_schema_version_rule():
     base = {"name": "v", "duration": 1.0}
     assert scenario_from_dict(base) == scenario_from_dict({**base, "schema_version": 1})
-    with pytest.raises(ScenarioError, match=r"^<dict>: schema_version: the file is for schema "
-                                            r"version 9; .* reads versions up to 2"):
+    newer = rf"^<dict>: schema_version: the file is for schema version 9; .* up to {SCHEMA_VERSION}"
+    with pytest.raises(ScenarioError, match=newer):
         scenario_from_dict({**base, "schema_version": 9, "a_key_of_version_9": 1})
     for bad in (0, 1.0, "1", True):
         with pytest.raises(ScenarioError, match="schema_version: must be an integer >= 1"):

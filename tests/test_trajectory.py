@@ -3,10 +3,13 @@
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import TrajectorySettings
+from quadftc_pyomo.config import StepMove, TrajectorySettings, Waypoint
+from quadftc_pyomo.feasibility import check_flyable, time_grid
 from quadftc_pyomo.params import QuadParams
 from quadftc_pyomo.state import NX
 from quadftc_pyomo.trajectory import (
+    PAPER_START,
+    PAPER_STEPS,
     RefPoint,
     hover_equivalent_speeds,
     make_trajectory,
@@ -22,14 +25,18 @@ def _arrays(traj, ts):
             np.array([r.acc for r in refs]))
 
 
-def test_derivatives_are_consistent_with_finite_differences():
-    ts = np.linspace(-0.2, 4.2, 881)  # steps of 5 ms, across every join
+def _assert_derivatives_match_differences(traj, ts, atol_vel, atol_acc):
     h = 1e-5
-    pos, vel, acc = _arrays(PAPER, ts)
-    pos_p, vel_p, _ = _arrays(PAPER, ts + h)
-    pos_m, vel_m, _ = _arrays(PAPER, ts - h)
-    np.testing.assert_allclose((pos_p - pos_m) / (2 * h), vel, atol=1e-7)
-    np.testing.assert_allclose((vel_p - vel_m) / (2 * h), acc, atol=1e-6)
+    pos, vel, acc = _arrays(traj, ts)
+    pos_p, vel_p, _ = _arrays(traj, ts + h)
+    pos_m, vel_m, _ = _arrays(traj, ts - h)
+    np.testing.assert_allclose((pos_p - pos_m) / (2 * h), vel, atol=atol_vel)
+    np.testing.assert_allclose((vel_p - vel_m) / (2 * h), acc, atol=atol_acc)
+
+
+def test_derivatives_are_consistent_with_finite_differences():
+    # steps of 5 ms, across every join
+    _assert_derivatives_match_differences(PAPER, np.linspace(-0.2, 4.2, 881), 1e-7, 1e-6)
 
 
 def test_continuous_up_to_acceleration_at_joins():
@@ -126,3 +133,86 @@ def test_hover_kind_is_constant():
 def test_bad_settings_are_rejected(settings, duration, match):
     with pytest.raises(ValueError, match=match):
         make_trajectory(settings, duration)
+
+
+# ------------------------------------------------ the other kinds (issue 10)
+KINDS = {
+    "steps": TrajectorySettings("steps", {"start": (0.5, -0.5, 1.0), "moves": (
+        StepMove("x", 0.0, 1.5, 0.4), StepMove("z", 0.5, 2.0, -0.3),
+        StepMove("x", 1.2, 1.0, -0.2))}),
+    "waypoints": TrajectorySettings("waypoints", {"points": (
+        Waypoint(0.5, (0.0, 0.0, 1.0)), Waypoint(2.0, (0.6, 0.2, 1.3)),
+        Waypoint(3.0, (0.8, 0.8, 1.2)), Waypoint(4.5, (0.0, 0.5, 1.0)))}),
+    "circle": TrajectorySettings("circle", {"centre": (1.0, -1.0), "height": 1.5, "radius": 0.4,
+                                            "period": 3.0, "turns": 1.5, "ramp": 1.2}),
+    "lemniscate": TrajectorySettings("lemniscate", {"centre": (0.0, 0.0), "size": 0.6,
+                                                    "period": 5.0}),
+}
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_kind_starts_and_ends_at_rest(kind):
+    traj = make_trajectory(KINDS[kind], 8.0)
+    for t in (-0.5, 0.0, traj.end, traj.end + 1.0):
+        np.testing.assert_allclose(traj(t).vel, 0.0, atol=1e-12)
+        np.testing.assert_allclose(traj(t).acc, 0.0, atol=1e-12)
+    np.testing.assert_array_equal(traj.initial_state()[:3], traj(0.0).pos)
+    np.testing.assert_array_equal(traj.initial_state()[3:], 0.0)
+    assert 0.0 < traj.end <= 8.0 and traj.kind == kind
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_kind_is_c2_with_consistent_derivatives(kind):
+    traj = make_trajectory(KINDS[kind], 8.0)
+    _assert_derivatives_match_differences(traj, np.linspace(-0.2, 8.0, 821), 1e-6, 1e-5)
+    assert traj.joins
+    for tj in traj.joins:  # position, velocity, acceleration and jerk continuous at the joins
+        for name in ("pos", "vel", "acc"):
+            left, right = getattr(traj(tj - 1e-9), name), getattr(traj(tj + 1e-9), name)
+            np.testing.assert_allclose(left, right, atol=1e-6, err_msg=f"{name} at {tj}")
+        jl = (traj(tj).acc - traj(tj - 1e-4).acc) / 1e-4
+        jr = (traj(tj + 1e-4).acc - traj(tj).acc) / 1e-4
+        np.testing.assert_allclose(jl, jr, atol=0.05, err_msg=f"jerk at {tj}")
+
+
+def test_steps_with_the_paper_moves_is_the_paper_trajectory_bit_for_bit():
+    moves = tuple(StepMove("xyz"[a], t0, T, D) for a, t0, T, D in PAPER_STEPS)
+    steps = make_trajectory(TrajectorySettings("steps", {"start": PAPER_START, "moves": moves}),
+                            4.0)
+    for t in np.linspace(0.0, 4.0, 401):
+        a, b = steps(t), PAPER(t)
+        for name in ("pos", "vel", "acc"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_waypoints_pass_through_their_points_without_stopping_inside():
+    traj = make_trajectory(KINDS["waypoints"], 6.0)
+    for w in KINDS["waypoints"].params["points"]:
+        np.testing.assert_allclose(traj(w.t).pos, w.position, atol=1e-12)
+    # Catmull-Rom velocity at the second point: (p3 - p1) / (t3 - t1)
+    np.testing.assert_allclose(traj(2.0).vel, np.array([0.8, 0.8, 0.2]) / 2.5, atol=1e-12)
+    np.testing.assert_allclose(traj(3.0).acc, 0.0, atol=1e-9)  # zero at every waypoint
+
+
+def test_circle_and_lemniscate_follow_their_shape_and_close():
+    circle = make_trajectory(KINDS["circle"], 8.0)
+    for t in np.linspace(0.0, 8.0, 81):
+        r = circle(t)
+        assert np.hypot(r.pos[0] - 1.0, r.pos[1] + 1.0) == pytest.approx(0.4, abs=1e-12)
+        assert r.pos[2] == 1.5 and r.vel[2] == 0.0 and r.acc[2] == 0.0
+    np.testing.assert_allclose(circle(0.0).pos, [1.4, -1.0, 1.5])
+    np.testing.assert_allclose(circle(circle.end).pos, [0.6, -1.0, 1.5], atol=1e-12)  # 1.5 laps
+    th, dth, _ = circle.phase(2.5)  # full speed between the ramps: 2 pi / period
+    assert dth == pytest.approx(2 * np.pi / 3.0) and circle.end == pytest.approx(5.7)
+    lem = make_trajectory(KINDS["lemniscate"], 8.0)
+    for t in np.linspace(0.0, 8.0, 81):
+        x, y = lem(t).pos[:2]
+        assert y == pytest.approx(x * np.sqrt(max(0.0, 1 - (x / 0.6) ** 2)), abs=1e-12) or \
+            y == pytest.approx(-x * np.sqrt(max(0.0, 1 - (x / 0.6) ** 2)), abs=1e-12)
+    np.testing.assert_allclose(lem(lem.end).pos, [0.0, 0.0, 1.0], atol=1e-12)
+
+
+def test_default_kinds_are_flyable_by_the_papers_vehicle():
+    for settings in KINDS.values():
+        traj = make_trajectory(settings, 8.0)
+        assert check_flyable(P, traj, time_grid(0.0, 8.0)) is None, settings.kind

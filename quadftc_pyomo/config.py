@@ -58,6 +58,8 @@ RATE_BOUND = Bound(1e-3, 1e6, "sanity bound: 1 us steps; a run's cost is bounded
 WEIGHT_BOUND = Bound(None, 1e6, "sanity bound: weights act on scaled variables of order 1")
 GAIN_BOUND = Bound(None, 1e6, "sanity bound: poles of 1000 rad/s and beyond")
 NOISE_BOUND = Bound(None, 10.0, "sanity bound: 570 deg/s per sample")
+ANGLE_NOISE_BOUND = Bound(None, 1.0, "sanity bound: 57 deg per sample")
+POS_NOISE_BOUND = Bound(None, 100.0, "sanity bound: 100 m (m/s) per sample")
 POSITION_BOUND = Bound(-1e4, 1e4, "sanity bound: 10 km from the origin")
 TIME_BOUND = Bound(None, 1e4, "sanity bound: far beyond the longest run (600 s)")
 
@@ -406,6 +408,31 @@ class NoiseSettings:
     gyro_std: float = field(default=0.0, metadata=key(  # [rad/s] on the rates seen by FDI, NMPC
         Number(0.0, unit="rad/s", bound=NOISE_BOUND), unit="rad/s",
         doc="white noise on the body rates seen by FDI and NMPC", source="exact feedback"))
+    gyro_bias_std: float = field(default=0.0, metadata=key(  # [rad/s]
+        Number(0.0, unit="rad/s", bound=NOISE_BOUND), unit="rad/s",
+        doc="std of the constant gyro bias drawn once per run, per axis (docs/sensors.md)",
+        source="exact feedback"))
+    attitude_std: float = field(default=0.0, metadata=key(  # [rad]
+        Number(0.0, unit="rad", bound=ANGLE_NOISE_BOUND), unit="rad",
+        doc="white noise on the angles seen by the NMPC and the FL inversion",
+        source="exact feedback"))
+    attitude_bias_std: float = field(default=0.0, metadata=key(  # [rad]
+        Number(0.0, unit="rad", bound=ANGLE_NOISE_BOUND), unit="rad",
+        doc="std of the constant angle bias drawn once per run, per axis", source="exact feedback"))
+    position_std: float = field(default=0.0, metadata=key(  # [m]
+        Number(0.0, unit="m", bound=POS_NOISE_BOUND), unit="m",
+        doc="white noise on the position seen by the FL controller", source="exact feedback"))
+    position_bias_std: float = field(default=0.0, metadata=key(  # [m]
+        Number(0.0, unit="m", bound=POS_NOISE_BOUND), unit="m",
+        doc="std of the constant position bias drawn once per run, per axis",
+        source="exact feedback"))
+    velocity_std: float = field(default=0.0, metadata=key(  # [m/s]
+        Number(0.0, unit="m/s", bound=POS_NOISE_BOUND), unit="m/s",
+        doc="white noise on the velocity seen by the FL controller", source="exact feedback"))
+    velocity_bias_std: float = field(default=0.0, metadata=key(  # [m/s]
+        Number(0.0, unit="m/s", bound=POS_NOISE_BOUND), unit="m/s",
+        doc="std of the constant velocity bias drawn once per run, per axis",
+        source="exact feedback"))
     seed: int = field(default=0, metadata=key(Integer(0, 2**32 - 1), doc="noise generator seed"))
 
 

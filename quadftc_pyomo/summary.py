@@ -10,6 +10,7 @@ added, removed or renamed):
   ``outcome`` may also be ``degraded`` or ``error``, explained by
   ``outcome_detail``; non-finite figures are ``null``, listed under
   ``undefined`` (docs/outputs.md, issue 9).
+- 4: ``fdi.enabled`` renamed ``fdi.mode`` (``paper`` | ``observe`` | ``oracle``; issue 10).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .fdi import beta_equivalent, threshold
 from .paper import DETECTION_DELAY_S
 from .params import QuadParams
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """Version of the keys of ``summary.json`` (history in the module docstring)."""
 
 MS_KEYS = ("mean_ms", "median_ms", "p95_ms", "p99_ms", "max_ms")

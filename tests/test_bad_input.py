@@ -63,7 +63,13 @@ def _leaves(sec: Section, path: tuple):
         elif isinstance(check, Variant):
             for tag, spec in check.variants.items():
                 for n, vk in spec.items():
-                    yield (*path, name, n, 0), vk.check.item, {check.on: tag}
+                    c = vk.check
+                    if isinstance(c, Items):
+                        yield (*path, name, n, 0), c.item, {check.on: tag}
+                    elif isinstance(c, PerAxis):
+                        yield (*path, name, n, (c.axes or ("x",))[0]), c.item, {check.on: tag}
+                    else:
+                        yield (*path, name, n), c, {check.on: tag}
         elif isinstance(check, PerAxis):
             yield (*path, name, (check.axes or ("phi",))[0]), check.item, {}
         else:
@@ -80,10 +86,23 @@ BAD_INTEGERS = ["1.5", "1" + "0" * 30, "1" + "0" * 3000, "-" + "1" * 30, "9" * 5
 BAD_OTHER = ["[]", "{}", "12", "~", "1e-3", "!!set {a}", "!!timestamp 2001-12-14"]
 
 
+VALID_PARAMS = {  # a flyable example of every trajectory kind, each key then spoiled in turn
+    "hover": {"position": [0.0, 0.0, 1.0]},
+    "steps": {"start": [0.0, 0.0, 1.0], "moves": [{"axis": "x", "t0": 0.5, "T": 1.5, "D": 0.3}]},
+    "waypoints": {"points": [{"t": 0.5, "position": [0.0, 0.0, 1.0]},
+                             {"t": 3.0, "position": [0.4, 0.2, 1.2]}]},
+    "circle": {"centre": [0.0, 0.0], "height": 1.0, "radius": 0.3, "period": 3.0},
+    "lemniscate": {"centre": [0.0, 0.0], "height": 1.0, "size": 0.4, "period": 4.0},
+}
+
+
 def _document(path: tuple, extra: dict) -> str:
+    import copy
+
     doc: dict = {"name": "a", "duration": 4.0}
     if extra.get("kind"):
-        doc["trajectory"] = {"kind": extra["kind"], "params": {"position": [0.0, 0.0, 1.0]}}
+        doc["trajectory"] = {"kind": extra["kind"],
+                             "params": copy.deepcopy(VALID_PARAMS[extra["kind"]])}
     node = doc
     for part, nxt in zip(path, path[1:], strict=False):
         if isinstance(nxt, int):

@@ -40,7 +40,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BASE = scenario_to_dict(load_scenario(ROOT / "scenarios" / "alpha_change.yaml"))
 KEY_NAMES = {r.key for _, rows in walk(SCHEMA, "", MISSING, {}) for r in rows} | {
     "phi", "theta", "psi", "x", "y", "z"}
-CHOICES = {"persistent", "rebuild", "paper", "hover", "position", "attitude", "hold"}
+CHOICES = {"persistent", "rebuild", "sqp", "rti", "paper", "hover", "steps", "waypoints",
+           "circle", "lemniscate", "position", "attitude", "hold", "observe", "oracle"}
 ZERO_EXCLUDED = {"duration", "plant_hz", "attitude_hz", "position_hz", "fdi_hz", "tol",
                  "acceptable_tol", "beta", "eps_max_deg", "T_max_ratio", "kp", "kd"}
 ALARM_S = 60  # [s] per example: catches a hang, far above the ~ms a file takes
@@ -190,5 +191,5 @@ def test_valid_values_round_trip_through_config_yaml(tmp_path_factory, desc, see
 
 def test_choices_cover_every_literal():  # the fuzzer's CHOICES must know every valid word
     lits = get_args(config.SolverPath) + get_args(config.TrajectoryKind) + get_args(
-        config.InversionRate)
+        config.InversionRate) + get_args(config.FDIMode)
     assert set(lits) | {config.HOLD} == CHOICES

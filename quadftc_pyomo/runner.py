@@ -162,7 +162,7 @@ def run(
     out : path, optional
         Output folder; nothing is written when omitted. Checked and locked
         before the simulation (:class:`~quadftc_pyomo.run_folder.RunFolder`).
-    solver : {"persistent", "rebuild"}, optional
+    solver : {"persistent", "rebuild", "sqp", "rti"}, optional
         NMPC solve path; default the scenario's.
     duration : float, optional
         Shorter run [s], e.g. for a quick look.

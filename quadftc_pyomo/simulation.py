@@ -116,7 +116,7 @@ class ClosedLoop:
     ----------
     scenario : Scenario
     params : QuadParams, optional
-        Quadcopter constants; default the paper's (Sec. 4).
+        Quadcopter constants; default the scenario's vehicle section.
     progress : callable, optional
         Called with the fraction done after every attitude step.
     """
@@ -276,13 +276,13 @@ def simulate(
     ----------
     scenario : Scenario
         The run to make (see :mod:`quadftc_pyomo.scenario`).
-    solver : {"persistent", "rebuild"}, optional
+    solver : {"persistent", "rebuild", "sqp", "rti"}, optional
         Overrides the scenario's NMPC solve path.
     duration : float, optional
         Overrides the scenario's duration [s] (e.g. for smoke tests); faults
         after the new end are dropped.
     params : QuadParams, optional
-        Quadcopter constants; default the paper's (Sec. 4).
+        Quadcopter constants; default the scenario's vehicle section.
     progress : callable, optional
         Called with the fraction done after every attitude step.
 

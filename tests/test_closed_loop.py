@@ -10,12 +10,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadftc_pyomo import allocation as al
 from quadftc_pyomo.config import FaultEvent
+from quadftc_pyomo.params import QuadParams
 from quadftc_pyomo.scenario import load_scenario
 from quadftc_pyomo.simulation import Outcome, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+P = QuadParams()
+
+
+def _squared_speeds_before_the_clip(log, params=P):
+    """(21) of the logged healthy-mode torques: what the NMPC's set (20) must keep in range."""
+    rows = log[log["mode_rotor"] == 0]
+    tau = rows[["tau_phi_r", "tau_theta_r", "tau_psi_r"]].to_numpy()
+    return np.array([al.healthy_speeds_sq(params, T, t) for T, t in
+                     zip(rows["T_r"].to_numpy(), tau, strict=True)])
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
@@ -23,8 +34,10 @@ def test_every_scenario_runs_on_a_short_horizon(path):
     res = simulate(load_scenario(path), duration=0.2)
     assert res.outcome is Outcome.COMPLETED
     assert len(res.log) == 20
-    refs = res.log[[f"Omega{j}_r" for j in range(1, 5)]].to_numpy()
-    assert refs.min() >= 0.0 and refs.max() <= 22000.0
+    # the torques themselves respect (20): the final clip of the references had nothing to do
+    sq = _squared_speeds_before_the_clip(res.log)
+    tol = 1e-6 * P.Omega_max_sq
+    assert sq.min() >= -tol and sq.max() <= P.Omega_max_sq + tol
 
 
 def test_nominal_run_tracks_without_false_alarm():
@@ -64,10 +77,12 @@ def test_attitude_rate_inversion_helps_under_fast_yaw():
     # D14: rotor 1 stuck low spins the yaw fast; redoing the inversion at the
     # attitude rate must track better than the paper's 10 Hz inversion
     sc = load_scenario(ROOT / "scenarios" / "low_stuck.yaml")
-    paper = simulate(sc).summary["tracking"]["rms_m"]
+    paper_run = simulate(sc)
     pos = replace(sc.controller.position, inversion="attitude")
-    better = simulate(replace(sc, controller=replace(sc.controller, position=pos))
-                      ).summary["tracking"]["rms_m"]
+    better_run = simulate(replace(sc, controller=replace(sc.controller, position=pos)))
+    assert paper_run.outcome is Outcome.COMPLETED and better_run.outcome is Outcome.COMPLETED
+    paper = paper_run.summary["tracking"]["rms_m"]
+    better = better_run.summary["tracking"]["rms_m"]
     assert better < 0.5 * paper
 
 
@@ -84,8 +99,10 @@ def test_failing_solver_is_survived_and_counted():
     assert len(res.log) > 0
     assert res.summary["nmpc"]["healthy"]["solver_failures"] == len(res.log)
     assert res.log["nmpc_fallback"].all() and not res.log["nmpc_ok"].any()
-    refs = res.log[[f"Omega{j}_r" for j in range(1, 5)]].to_numpy()
-    assert refs.min() >= 0.0 and refs.max() <= 22000.0
+    # the safe command (D6) lies in (20): no squared speed out of range before the final clip
+    sq = _squared_speeds_before_the_clip(res.log)
+    tol = 1e-6 * P.Omega_max_sq
+    assert sq.min() >= -tol and sq.max() <= P.Omega_max_sq + tol
 
 
 def test_interrupted_run_keeps_what_it_computed():

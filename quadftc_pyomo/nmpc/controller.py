@@ -44,7 +44,7 @@ class AttitudeCommand:
     mode : str
         ``"healthy"`` or ``"fault"``.
     ok : bool
-        IPOPT converged and the returned point was checked feasible.
+        The solver converged (or made its one RTI iteration) and the point was checked feasible.
     fallback : bool
         The safe command of D6 was used.
     status : str
@@ -73,7 +73,7 @@ class AttitudeController:
     ----------
     params : QuadParams
     settings : ControllerSettings
-        ``solver`` ("persistent" or "rebuild"), NMPC horizons and weights,
+        ``solver`` (a path of :data:`~quadftc_pyomo.nmpc.solvers.PATHS`), NMPC horizons and weights,
         IPOPT options.
     rotor : RotorModel, optional
         The rotors the prediction models assume: instant (7), the paper's, or
@@ -271,7 +271,7 @@ class AttitudeController:
             return None, time.perf_counter(), f"solver error: {type(exc).__name__}: {exc}"
         stops.check()  # a signal inside IPOPT ends its solve early: a stop, not a failure
         status = res.status
-        if res.converged and not res.ok:
+        if (res.converged or res.one_iteration) and not res.ok:
             status += f"; point rejected, constraint violation {res.violation:.2e} > {FEAS_TOL}"
         return res, time.perf_counter(), status
 

@@ -25,11 +25,12 @@ from .cases import expand
 from .spec import BASELINES
 
 HEATMAPS = (
-    ("rms_after_fault_m", "tracking RMS after the fault [cm]", 100.0, "viridis"),
-    ("delay_s", "detection delay [ms]", 1000.0, "magma"),
-    ("loss_of_control", "loss of control (1 = lost)", 1.0, "Reds"),
+    ("rms_after_fault_m", "tracking RMS after the fault [cm]", 100.0, "viridis", 100.0),
+    ("delay_s", "detection delay [ms]", 1000.0, "magma", None),
+    ("loss_of_control", "loss of control (1 = lost)", 1.0, "Reds", None),
 )
-"""(column, title, scale, colour map) of each heatmap figure."""
+"""(column, title, scale, colour map, top of the colour scale or None) of each heatmap; the
+RMS scale stops at 100 cm (loss of control is 1 m) so that diverged runs do not flatten it."""
 
 
 def _numeric(col: pd.Series) -> pd.Series:
@@ -49,7 +50,7 @@ def _grid(rows: pd.DataFrame, column: str, scale: float) -> tuple[np.ndarray, li
 
 
 def _bracket(ax, feas: pd.DataFrame | None, rotors: list, alphas: list) -> None:
-    """The analytic alpha range of each rotor row, as a white bracket."""
+    """The analytic alpha range of each rotor row, as a blue bracket."""
     if feas is None or not len(feas) or feas["alpha_lo"].isna().all():
         return
     step = float(alphas[1]) - float(alphas[0]) if len(alphas) > 1 else 1.0
@@ -60,19 +61,21 @@ def _bracket(ax, feas: pd.DataFrame | None, rotors: list, alphas: list) -> None:
         lo, hi = float(sub["alpha_lo"].iloc[0]), float(sub["alpha_hi"].iloc[0])
         x0 = (lo - float(alphas[0])) / step
         x1 = (hi - float(alphas[0])) / step
-        ax.plot([x0, x0, x1, x1], [i + 0.35, i + 0.45, i + 0.45, i + 0.35], color="white", lw=1.5)
+        ax.plot([x0, x0, x1, x1], [i + 0.3, i + 0.42, i + 0.42, i + 0.3], color="deepskyblue",
+                lw=1.6)
 
 
 def _mark_harmless(ax, sub: pd.DataFrame, rotors: list, alphas: list) -> None:
-    """A white ring on each harmless case (not detected, not needed)."""
+    """A blue ring on each harmless case (not detected, not needed)."""
     h = sub[sub["fault_class"] == "harmless"]
     if len(h):
         xs = [alphas.index(a) for a in h["alpha"]]
         ys = [rotors.index(r) for r in h["rotor"]]
-        ax.scatter(xs, ys, s=14, facecolors="none", edgecolors="white", linewidths=0.8)
+        ax.scatter(xs, ys, s=16, facecolors="none", edgecolors="deepskyblue", linewidths=1.0)
 
 
-def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str, path: Path):
+def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str,
+            cap: float | None, path: Path):  # fmt: skip
     """One figure: panels per baseline (rows) and fault time (columns)."""
     import matplotlib
 
@@ -81,12 +84,13 @@ def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str
 
     bases = [b for b in BASELINES if b in set(rows["baseline"])]
     times = sorted(rows["t_fault"].dropna().unique())
-    fig, axes = plt.subplots(len(bases), len(times), figsize=(4.2 * len(times), 1.9 * len(bases)
-                                                              + 0.6), squeeze=False)  # fmt: skip
+    fig, axes = plt.subplots(len(bases), len(times), squeeze=False, layout="constrained",
+                             figsize=(4.2 * len(times), 2.0 * len(bases) + 0.8))  # fmt: skip
     cm = matplotlib.colormaps[cmap].copy()
     cm.set_bad("0.85")  # undefined cells in light grey
     finite = _numeric(rows[column]) * scale
     vmax = float(np.nanmax(finite)) if finite.notna().any() else 1.0
+    vmax = min(vmax, cap) if cap is not None else vmax
     for i, b in enumerate(bases):
         for j, t in enumerate(times):
             ax = axes[i][j]
@@ -103,8 +107,8 @@ def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str
             ax.set_title(f"{b}, fault at {t:g} s", fontsize=8)
             if i == len(bases) - 1:
                 ax.set_xlabel("stuck value alpha", fontsize=7)
-    fig.colorbar(im, ax=axes, shrink=0.8, label=title)
-    fig.suptitle(f"{title}; grey: undefined (not detected, or crashed); white bracket: alpha "
+    fig.colorbar(im, ax=axes, shrink=0.8, label=title, extend="max" if cap else "neither")
+    fig.suptitle(f"{title}; grey: undefined (not detected, or crashed); blue bracket: alpha "
                  "range the analysis calls recoverable; ring: harmless", fontsize=9)
     atomic_savefig(fig, path, dpi=110)
     plt.close(fig)

@@ -289,10 +289,9 @@ class FaultTolerantController:
     def _fdi_sample(self, meas: Measurement) -> FDIOutput:
         """FDI of Fig. 2 over the period ending now (D8), then the mode switch observes it."""
         mean_sq = self._ref_sq_sum / self.schedule.k_fdi
-        if self.rotors is None:
-            out = self.fdi.update(meas.t, meas.fdi_rates, mean_sq)
-        else:  # lag-aware: predicted actual speeds, threshold margin of docs/fdi.md D15
-            out = self.fdi.update(meas.t, meas.fdi_rates, mean_sq, self.rotors.rate_sq)
+        # lag-aware: predicted actual speeds, threshold margin of docs/fdi.md D15
+        rate_sq = None if self.rotors is None else self.rotors.rate_sq
+        out = self.fdi.update(meas.t, meas.fdi_rates, mean_sq, rate_sq)
         self._ref_sq_sum[:] = 0.0
         if self.fdi_enabled:
             self.modes.observe(out)

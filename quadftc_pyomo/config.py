@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from .params import QuadParams
+from .rotor_model import TAU_M_MAX, RotorModelKind
 from .schema import (
     Also,
     Bound,
@@ -211,9 +212,17 @@ class VehicleSettings:
                                                              "10 Earth gravities")),
         unit="m/s^2", doc="gravity", source="QuadParams (paper: not given)"))
 
+    tau_m: float = field(default=0.0, metadata=key(
+        Number(0.0, TAU_M_MAX, unit="s"), unit="s",
+        doc="motor time constant of the plant's first-order rotor lag; 0: the paper's "
+            "instant rotors (7) (docs/real_motors.md)",
+        source="paper (7): instant; Crazyflie-class motors: tens of ms"))
+
     def params(self) -> QuadParams:
-        """These constants as :class:`~quadftc_pyomo.params.QuadParams`."""
-        return QuadParams(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
+        """The rigid-body and rotor constants as :class:`~quadftc_pyomo.params.QuadParams`
+        (the motor lag ``tau_m`` is the plant's, not a constant of the paper's model)."""
+        return QuadParams(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                             if f.name != "tau_m"})
 
     @property
     def hover_ratio(self) -> float:
@@ -277,6 +286,19 @@ class ControllerSettings:
         Section(IpoptSettings), doc="IPOPT paths (persistent, rebuild); sqp and rti ignore it"))
     position: PositionGains = field(default_factory=PositionGains, metadata=key(
         Section(PositionGains), doc="FL position controller (17)"))
+    rotor_model: RotorModelKind = field(default="instant", metadata=key(
+        Choice.of(RotorModelKind),
+        doc="rotors the NMPCs and the FDI assume: `instant` (the paper's (7)) or `lag` (a "
+            "first-order lag of time constant `tau_m`; needs a healthy horizon >= 10; "
+            "docs/real_motors.md)", source="paper (7); issue 14"))
+    tau_m: float | str = field(default="vehicle", metadata=key(
+        OrWord(Number(0.0, TAU_M_MAX, unit="s"), "vehicle", "the assumed time constant"),
+        doc="motor time constant the controller assumes with `rotor_model: lag`; `vehicle`: "
+            "the plant's `vehicle.tau_m`", source="issue 14"))
+
+    def assumed_tau_m(self, vehicle: VehicleSettings) -> float:
+        """The motor time constant the controller assumes [s]."""
+        return vehicle.tau_m if self.tau_m == "vehicle" else float(self.tau_m)
 
 
 def _enabled_replaced(value: Any) -> str:

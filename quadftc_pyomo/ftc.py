@@ -193,12 +193,18 @@ class FaultTolerantController:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, params: QuadParams | None = None,
-                      omega0: np.ndarray | None = None) -> FaultTolerantController:  # fmt: skip
+                      omega0: np.ndarray | None = None,
+                      trajectory: Callable[[float], RefPoint] | None = None,
+                      ) -> FaultTolerantController:  # fmt: skip
         """The controller a scenario describes: its vehicle (unless ``params``), its
-        reference trajectory, and the oracle baseline when ``fdi.mode`` is ``oracle``."""
-        traj = make_trajectory(scenario.trajectory, scenario.duration)
-        return cls(params or scenario.vehicle.params(), scenario.controller, scenario.fdi,
-                   scenario.rates, traj, omega0, oracle=scenario.fdi.mode == "oracle")
+        reference trajectory, its rotor model (``controller.rotor_model``, ``tau_m``), and
+        the oracle baseline when ``fdi.mode`` is ``oracle``."""
+        traj = trajectory or make_trajectory(scenario.trajectory, scenario.duration)
+        ctrl = scenario.controller
+        rotor = RotorModel(ctrl.rotor_model, ctrl.assumed_tau_m(scenario.vehicle))
+        return cls(params or scenario.vehicle.params(), ctrl, scenario.fdi,
+                   scenario.rates, traj, omega0, oracle=scenario.fdi.mode == "oracle",
+                   rotor=rotor)
 
     # ------------------------------------------------------------------ state
     @property

@@ -32,7 +32,9 @@ LOG_COLUMNS = (
 """Columns of ``log.csv``, one row per attitude step: SI units, angles in rad, rotor speeds in rpm.
 
 ``x_r, y_r, z_r`` are the reference trajectory at ``t``; ``phi_r, theta_r, T_r`` are the
-FL references in force (held at the position rate, D12).
+FL references in force (held at the position rate, D12). ``Omega1..4``: the actual rotor
+speeds; with the paper's instant rotors those of the coming attitude period (constant over
+it), with lagged rotors (``vehicle.tau_m > 0``) those at ``t``.
 """
 
 FDI_COLUMNS = (
@@ -55,8 +57,11 @@ def control_row(rec: AttitudeRecord, x: np.ndarray, ref_now: RefPoint, plant: Pl
     ``x`` is the true state at the step, ``ref_now`` the reference at its time.
     """
     cmd, mode, fdi = rec.command, rec.mode, rec.fdi
-    # actual speeds over the coming attitude period: (7)-(10) applied to the new references
-    speeds = rotor_speeds(cmd.speeds_ref, params.Omega_max, plant.stuck_rotor, plant.stuck_speed)
+    if plant.tau_m > 0.0:  # lagged rotors: their actual speeds at the step
+        speeds = plant.speeds
+    else:  # instant rotors: (7)-(10) applied to the new references, held over the period
+        speeds = rotor_speeds(cmd.speeds_ref, params.Omega_max, plant.stuck_rotor,
+                              plant.stuck_speed)
     u = params.M @ speeds**2  # actual thrust and torques (11)
     d = np.zeros(3) if fdi is None else fdi.d
     row = {"t": rec.t, **_named(S.NAMES, x), **_named(("x_r", "y_r", "z_r"), ref_now.pos)}

@@ -27,11 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import state as S
 from .config import Scenario
-from .ftc import FaultTolerantController
-from .plant import Plant
-from .rotor_model import INSTANT, RotorModel
 from .scenario import load_scenario
 from .simulation import ClosedLoop, SimulationResult
 
@@ -76,25 +72,15 @@ def cases() -> list[Case]:
     return out
 
 
-def controller_for(sc: Scenario, case: Case) -> tuple[Scenario, RotorModel]:
-    """The scenario's controller settings and rotor model for ``case``'s scheme."""
+def scenario_for(sc: Scenario, case: Case) -> Scenario:
+    """``sc`` with ``case``'s plant lag (``vehicle.tau_m``) and controller: the scheme's
+    horizon, ``controller.rotor_model`` and the assumed ``controller.tau_m``."""
     ctl = sc.controller
     if case.scheme != "paper":
         ctl = replace(ctl, healthy=replace(ctl.healthy, horizon=LAG_HORIZON))
-    rotor = INSTANT if case.assumed_ms == 0 else RotorModel("lag", case.assumed_ms / 1e3)
-    return replace(sc, controller=ctl), rotor
-
-
-def lagged_loop(sc: Scenario, tau_m: float, rotor: RotorModel) -> ClosedLoop:
-    """The closed loop of ``sc`` with a lagged plant and the controller of ``rotor``."""
-    loop = ClosedLoop(sc)
-    x0 = loop.plant.x
-    loop.plant = Plant(loop.params, x0, dt=loop.dt, tau_m=tau_m)
-    loop._actual = loop.plant.speeds
-    loop.controller = FaultTolerantController(
-        loop.params, sc.controller, sc.fdi, sc.rates, loop.trajectory, omega0=S.omega(x0),
-        rotor=rotor)  # fmt: skip
-    return loop
+    if case.assumed_ms > 0:
+        ctl = replace(ctl, rotor_model="lag", tau_m=case.assumed_ms / 1e3)
+    return replace(sc, vehicle=replace(sc.vehicle, tau_m=case.tau_ms / 1e3), controller=ctl)
 
 
 def metrics(res: SimulationResult) -> dict:
@@ -136,8 +122,7 @@ def passes(row: dict, faulty: bool) -> bool:
 
 def run_case(case: Case, scenarios: Path = Path("scenarios")) -> dict:
     """Fly one case; its row of results/real_motors.csv."""
-    sc, rotor = controller_for(load_scenario(scenarios / f"{case.flight}.yaml"), case)
-    res = lagged_loop(sc, case.tau_ms / 1e3, rotor).run()
+    res = ClosedLoop(scenario_for(load_scenario(scenarios / f"{case.flight}.yaml"), case)).run()
     row = {"flight": case.flight, "tau_ms": case.tau_ms, "scheme": case.scheme,
            "assumed_ms": case.assumed_ms, **metrics(res)}  # fmt: skip
     row["pass"] = passes(row, bool(res.fault_truth))

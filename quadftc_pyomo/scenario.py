@@ -31,7 +31,7 @@ from .schema import Also, Checker, Integer, Key, Section, int_text, yaml12
 __all__ = ["load_scenario", "scenario_from_dict", "scenario_to_dict", "dump_scenario",
            "check_run_cost", "MAX_DURATION", "SCHEMA_VERSION"]
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """Version of the keys of a scenario file / ``config.yaml``; bumped when they change
 (history: docs/scenario.md, Schema version)."""
 MAX_FILE_BYTES = 1 << 20  # [bytes] largest scenario file read (ours are ~2 KB)
@@ -65,12 +65,35 @@ def check_run_cost(sc: Scenario) -> tuple[str, str] | None:
     return None
 
 
+LAG_MIN_HORIZON = 10
+"""Shortest healthy horizon N_p flown with ``rotor_model: lag``: with the paper's 5 the
+lag-aware NMPC diverges at tau_m = 50 ms whatever its weights (docs/real_motors.md)."""
+
+
+def check_rotor_model(sc: Scenario) -> tuple[str, str] | None:
+    """(key, problem) when ``rotor_model: lag`` has no positive time constant or too short
+    a horizon (before the run, issue 14)."""
+    ctrl = sc.controller
+    if ctrl.rotor_model != "lag":
+        return None
+    if not ctrl.assumed_tau_m(sc.vehicle) > 0.0:
+        return "controller.tau_m", ("rotor_model: lag needs a positive motor time constant: "
+                                    "set controller.tau_m, or vehicle.tau_m with tau_m: vehicle; "
+                                    f"got {ctrl.assumed_tau_m(sc.vehicle):g} s")
+    if ctrl.healthy.horizon < LAG_MIN_HORIZON:
+        return "controller.healthy.horizon", (
+            f"must be at least {LAG_MIN_HORIZON} with rotor_model: lag (with the paper's 5 the "
+            f"lag-aware NMPC diverges from tau_m = 50 ms, docs/real_motors.md); got "
+            f"{ctrl.healthy.horizon}")
+    return None
+
+
 def check_scenario(sc: Scenario) -> tuple[str, str] | None:
-    """Cross-section checks of a whole scenario: its cost, then whether its vehicle can fly
-    its trajectory (:func:`quadftc_pyomo.feasibility.flyable_problem`)."""
+    """Cross-section checks of a whole scenario: its cost, its rotor model, then whether its
+    vehicle can fly its trajectory (:func:`quadftc_pyomo.feasibility.flyable_problem`)."""
     from .feasibility import flyable_problem
 
-    return check_run_cost(sc) or flyable_problem(sc)
+    return check_run_cost(sc) or check_rotor_model(sc) or flyable_problem(sc)
 
 
 SCHEMA = Section(Scenario, check=check_scenario, extra={"schema_version": Key(

@@ -130,12 +130,11 @@ class ClosedLoop:
         self.n_steps = int(round(sc.duration * sc.rates.plant_hz))
         self.trajectory = make_trajectory(sc.trajectory, sc.duration)
         x0 = self.trajectory.initial_state()
-        self.plant = Plant(params, x0, dt=self.dt)
+        self.plant = Plant(params, x0, dt=self.dt, tau_m=sc.vehicle.tau_m)
         self.sensor = Sensor(sc.noise)
         # the run starts at rest at a known state: the FDI's first period starts from it
-        self.controller = FaultTolerantController(
-            params, sc.controller, sc.fdi, sc.rates, self.trajectory, omega0=S.omega(x0),
-            oracle=sc.fdi.mode == "oracle")
+        self.controller = FaultTolerantController.from_scenario(
+            sc, params, omega0=S.omega(x0), trajectory=self.trajectory)
         self.progress = progress
         self._faults = sorted(sc.faults, key=lambda f: f.t)
         self.fault_truth: list[dict] = []

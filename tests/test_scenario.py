@@ -130,7 +130,9 @@ def test_to_dict_fills_every_key():
     assert list(d) == ["schema_version", "name", "duration", "description", "vehicle", "rates",
                        "trajectory", "controller", "fdi", "faults", "noise"]
     assert d["vehicle"] == {"m": 0.028, "Jx": 1.4e-5, "Jy": 1.4e-5, "Jz": 2.2e-5, "L": 0.065,
-                            "K_T": 3.16e-10, "b": 7.94e-12, "Omega_max": 22000.0, "g": 9.81}
+                            "K_T": 3.16e-10, "b": 7.94e-12, "Omega_max": 22000.0, "g": 9.81,
+                            "tau_m": 0.0}
+    assert (d["controller"]["rotor_model"], d["controller"]["tau_m"]) == ("instant", "vehicle")
     assert d["fdi"] == {"mode": "paper", "beta": 0.01}
     assert d["controller"]["fault"]["Q_eta"] == {"phi": 1.0, "theta": 1.0}
     assert d["controller"]["position"]["eps_max_deg"] == pytest.approx(30.0)
@@ -414,3 +416,35 @@ def test_loop_flies_the_scenarios_vehicle_and_fdi_mode(tmp_path):
     (ev,) = res.events  # the oracle: reconfigured at the first control step from the fault on
     assert (ev.rotor, ev.t_detect, ev.t_applied) == (3, pytest.approx(0.2), pytest.approx(0.2))
     assert ev.alpha_estimated == pytest.approx(0.7, rel=1e-12)
+
+
+@pytest.mark.parametrize("controller, vehicle, key, fragment", [
+    ({"rotor_model": "lag", "healthy": {"horizon": 10}}, {}, "controller.tau_m",
+     "rotor_model: lag needs a positive motor time constant"),
+    ({"rotor_model": "lag"}, {"tau_m": 0.05}, "controller.healthy.horizon",
+     "must be at least 10 with rotor_model: lag"),
+    ({"rotor_model": "lagg"}, {}, "controller.rotor_model", "must be one of instant, lag"),
+    ({"tau_m": 0.9}, {}, "controller.tau_m", "or 'vehicle'"),
+    ({}, {"tau_m": -0.01}, "vehicle.tau_m", "[0, 0.5] s"),
+    ({}, {"tau_m": ".nan"}, "vehicle.tau_m", "[0, 0.5] s"),
+])
+def test_rotor_model_keys_are_refused_before_the_run(controller, vehicle, key, fragment):
+    doc = {"name": "x", "duration": 1.0, "controller": controller, "vehicle": vehicle}
+    if vehicle.get("tau_m") == ".nan":
+        doc["vehicle"]["tau_m"] = float("nan")
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(doc, source="m.yaml")
+    msg = str(info.value)
+    assert msg.startswith(f"m.yaml: {key}: ") and fragment in msg and "\n" not in msg
+
+
+def test_rotor_model_lag_reaches_plant_and_controller():
+    from quadftc_pyomo.simulation import ClosedLoop
+
+    sc = scenario_from_dict({"name": "x", "duration": 0.05, "vehicle": {"tau_m": 0.03},
+                             "controller": {"rotor_model": "lag", "tau_m": 0.045,
+                                            "healthy": {"horizon": 10}}})
+    loop = ClosedLoop(sc)
+    assert loop.plant.tau_m == 0.03
+    assert loop.controller.rotors is not None and loop.controller.rotors.model.tau_m == 0.045
+    assert loop.run().outcome.value == "completed"

@@ -21,7 +21,6 @@ from ..modes import Mode
 from ..params import FaultAllocation, QuadParams
 from ..rotor_model import INSTANT, RotorModel
 from . import cache
-from .lag import lag_solver
 from .model import PITCH_BOUND
 from .solvers import FEAS_TOL, SolveResult, SolveTiming, starts_cold
 
@@ -110,10 +109,8 @@ class AttitudeController:
         if s is None:
             st = self.settings
             nmpc = st.healthy if key == "healthy" else st.fault
-            if self.rotor.is_lag:
-                s = lag_solver(st.solver, self.params, nmpc, st.ipopt, key, self.rotor.tau_m)
-            else:
-                s = cache.solver_for(st.solver, self.params, nmpc, st.ipopt, key)
+            tau_m = self.rotor.tau_m if self.rotor.is_lag else 0.0
+            s = cache.solver_for(st.solver, self.params, nmpc, st.ipopt, key, tau_m)
             self._solvers[key] = s
         return s
 

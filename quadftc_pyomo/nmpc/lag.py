@@ -39,10 +39,8 @@ class LagSolver:
         self.inner = inner
         self.model = inner.model
         self.info = {**inner.info, "rotor_model": f"lag, tau_m = {self.model.tau_m:g} s"}
-        compiled = getattr(inner, "compiled", None)
-        # compiled paths keep their parameter vector in ``_p`` (solvers.CompiledSolver)
-        self._p = getattr(inner, "_p", None) if compiled is not None else None
-        self._pi = None if compiled is None else compiled.p_index["u_act0"]
+        # compiled paths take parameters through set_param; rebuild reads the Pyomo Param
+        self._set = getattr(inner, "set_param", None)
 
     def reset(self) -> None:
         """Forget the warm start."""
@@ -55,8 +53,8 @@ class LagSolver:
         m = self.model
         for a in m.A:  # the Pyomo Param: read by the rebuild path and the cold-start guess
             m.u_act0[a] = float(ua[a])
-        if self._p is not None:
-            self._p[self._pi] = ua
+        if self._set is not None:
+            self._set("u_act0", ua)
         return self.inner.solve(eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq)
 
 
@@ -64,8 +62,7 @@ def lag_solver(path: str, params: QuadParams, settings: NMPCSettings, ipopt: Ipo
                key, tau_m: float) -> LagSolver:  # fmt: skip
     """The lag-aware solver of model ``key`` ("healthy" or a stuck rotor 1..4).
 
-    Not kept in :mod:`.cache` (its key has no motor time constant): each
-    controller builds its own.
+    Built through :func:`quadftc_pyomo.nmpc.cache.solver_for`, whose key holds ``tau_m``.
     """
     if key == "healthy":
         model = build_healthy_model(params, settings, tau_m)

@@ -268,6 +268,12 @@ class CompiledSolver(SolverBase):
         """Forget the warm start; the next solve starts from a rollout guess."""
         self._has_warm = False
 
+    def set_param(self, name: str, values) -> None:
+        """Set the model parameter ``name`` (a mutable Param of the Pyomo model) for the
+        next solves, e.g. ``u_act0`` of a lag-aware model; the step's own parameters
+        (measurements, references) are written by :meth:`solve`."""
+        self._p[self.compiled.p_index[name]] = values
+
     def _prepare(self, eta, omega, eta_ref, T_r, u_prev, Omega_alpha_sq) -> bool:
         """Write the step's parameters and initial point; True if warm-started."""
         p = self._p

@@ -37,7 +37,7 @@ lint: $(STAMP)
 	$(PY) -m ruff check quadftc_pyomo tests
 
 validate: $(STAMP)
-	$(PY) -m quadftc_pyomo validate scenarios/*.yaml
+	$(PY) -m quadftc_pyomo validate scenarios/*.yaml scenarios/extensions/*.yaml
 
 docs: $(STAMP)
 	$(PY) -m quadftc_pyomo.scenario_doc

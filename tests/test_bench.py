@@ -323,3 +323,16 @@ def test_quick_benchmark_without_dompc(tmp_path, monkeypatch):
     assert len(rows) == 2 and (rows.n == 0).all()
     assert rows.note.str.contains("do-mpc is not installed").all()
     assert "do-mpc is not installed" in (tmp_path / "timings.md").read_text()
+
+
+def test_loop_split_reports_every_block_and_the_target():
+    from quadftc_pyomo.bench.loop_split import BLOCKS, LOOP_PATHS, loop_split, markdown
+
+    df = loop_split("scenarios/alpha_change.yaml", rounds=1, duration=0.2)
+    assert sorted(df["path"]) == sorted(LOOP_PATHS)
+    assert (df[[f"{b}_s" for b in BLOCKS]] >= 0).all().all()
+    # the attitude block holds the NMPC solves; what is outside it is the rest of the run
+    assert (df["attitude_s"] >= df["nmpc_s"]).all()
+    assert np.allclose(df["outside_s"] + df["attitude_s"], df["wall_s"])
+    text = markdown(df)
+    assert "Target (issue 12)" in text and ("**met**" in text or "**not met**" in text)

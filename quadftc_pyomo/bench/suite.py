@@ -4,7 +4,8 @@ Steps of :func:`run_benchmark`: run the scenario once in closed loop
 (persistent path) and rebuild its NMPC problems (:mod:`.sequence`); replay
 them with every path at the scenario's horizons and with the persistent,
 sqp and rti paths and the floor at other horizons (:mod:`.replay`); profile
-the persistent and the sqp paths (:mod:`.path_profile`); write
+the persistent and the sqp paths (:mod:`.path_profile`); fly whole runs on
+the persistent, sqp and rti paths for the loop's time split (:mod:`.loop_split`); write
 ``timings.csv``, ``timings_steps.csv``, ``timings.md`` (:mod:`.report`) and
 two figures (:mod:`.plots`).
 """
@@ -24,6 +25,8 @@ from ..errors import UserError
 from ..params import QuadParams
 from . import plots
 from . import report as rp
+from .loop_split import loop_split
+from .loop_split import markdown as loop_markdown
 from .paths import FLOOR, PATH_NAMES
 from .replay import ROUNDS, Record, run_sequence
 from .sequence import KINDS, Problem, problems_from_log, split
@@ -154,8 +157,12 @@ def run_benchmark(scenario_path: str, out: str, quick: bool = False,
         "n_healthy": len(seqs["healthy"]), "n_fault": len(seqs["fault"]),
         "profile": profile, "sqp_profile": sqp_profile, "targets": rp.targets(df),
     }  # fmt: skip
-    md = rp.markdown(df, rp.machine_info(), extra)
+    echo("bench: whole closed-loop runs on the persistent, sqp and rti paths ...")
+    loop = loop_split(scenario_path, rounds=1 if quick else 3, duration=0.3 if quick else None)
+    md = rp.markdown(df, rp.machine_info(), extra) + "\n" + loop_markdown(loop)
     files = _write(out, df, records, md)
+    files["loop"] = os.path.join(out, "timings_loop.csv")
+    atomic_write_text(files["loop"], loop.to_csv(index=False, float_format="%.6g"))
     echo(md)
     echo(f"bench: done in {time.perf_counter() - t0:.1f} s; wrote {', '.join(files.values())}")
     return {"table": df, "files": files}

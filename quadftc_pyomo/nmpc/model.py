@@ -272,6 +272,18 @@ def build_fault_model(
         return m.u[s, a] if a < 2 else m.u_psi[s]
 
     _declare_torque_path(m, params, settings.dt, tau_m, _cmd)
+    _declare_yaw_prediction(m, fa, ts)  # (26)
+
+    # ---- constraints (25): 0 <= Mhat_!i^-1 ([T_r; tau2] - Mhat_i Omega_a^2) / Om_max^2 <= 1
+    _declare_fault_set(m, params, fa, ts)  # (25)
+
+    # ---- objective (28): phi, theta only; yaw is predicted, not penalised
+    _declare_objective(m, settings)
+    return m
+
+
+def _declare_yaw_prediction(m: pyo.ConcreteModel, fa: FaultAllocation, ts: np.ndarray) -> None:
+    """The uncontrolled yaw torque (26) as a constraint on ``u_psi`` (scaled)."""
     k = fa.yaw_gain  # M_{4,!i} Mhat_!i^-1, per [T, tau_phi, tau_theta]
     c_alpha = 4.0 * fa.M4_i / ts[2]  # (26) 4 M_{4,i}, scaled
 
@@ -285,7 +297,10 @@ def build_fault_model(
 
     m.yaw_torque = pyo.Constraint(m.Kin, rule=_yaw)  # (26)
 
-    # ---- constraints (25): 0 <= Mhat_!i^-1 ([T_r; tau2] - Mhat_i Omega_a^2) / Om_max^2 <= 1
+
+def _declare_fault_set(m: pyo.ConcreteModel, params: QuadParams, fa: FaultAllocation,
+                       ts: np.ndarray) -> None:  # fmt: skip
+    """The set (25) of the three healthy rotors on the scaled roll/pitch torques."""
     G = fa.M_hat_not_i_inv / params.Omega_max_sq
     g_alpha = G @ fa.M_hat_i
     coef = G[:, 1:] * ts[:2]
@@ -300,10 +315,6 @@ def build_fault_model(
 
     m.R = pyo.RangeSet(0, 2)  # the three healthy rotors, fa.healthy order
     m.torque_set = pyo.Constraint(m.Kin, m.R, rule=_torque_set)  # (25)
-
-    # ---- objective (28): phi, theta only; yaw is predicted, not penalised
-    _declare_objective(m, settings)
-    return m
 
 
 # ------------------------------------------------------------------ initial guess

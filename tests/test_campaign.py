@@ -205,7 +205,8 @@ def test_classes_and_disagreements_with_their_causes(monkeypatch):
                           "baseline": "paper", "outcome": "completed", "t_end_s": 1.0,
                           "detected": True, "rotor_isolated": 1, "delay_s": 0.01,
                           "alpha_error": 0.0, "solver_failures": 0, "t_loss_s": None,
-                          "beta_for_window": 0.5, "loss_of_control": False} for x in cases])
+                          "beta_for_window": 0.5, "loss_of_control": False, "max_m": 0.1,
+                          "max_tilt_deg": 12.0} for x in cases])
     rows.loc[1, "rotor_isolated"] = 3  # rotor 1 at 0.6: recoverable, but the wrong rotor
     cls = classify(rows, {x.hash: x.scenario for x in cases})
     rows = rows.merge(cls, on="hash")
@@ -214,8 +215,8 @@ def test_classes_and_disagreements_with_their_causes(monkeypatch):
     dis = disagreements(rows, beta=0.01).set_index(["rotor", "alpha_true"])
     assert dis.loc[(1, 0.6), "cause"] == "isolated rotor 3 instead of rotor 1"
     # unrecoverable but kept control: listed with the analysis's range
-    assert dis.loc[(1, 0.3), "cause"].startswith("analysis conservative: alpha = 0.300 outside "
-                                                 "[0.400, 0.800]")
-    assert dis.loc[(2, 0.6), "cause"].startswith("analysis conservative")
+    assert dis.loc[(1, 0.3), "cause"].startswith("saturated but within the bounds: alpha = "
+                                                 "0.300 is outside [0.400, 0.800]")
+    assert dis.loc[(2, 0.6), "cause"].startswith("saturated but within the bounds")
     assert len(dis) == 4  # the harmless cases are not misses
     assert not (dis["cause"] == "unknown").any()

@@ -115,9 +115,11 @@ def cause(r, beta: float, fl_period: float = 0.1, inversion: str = "position") -
     if r["fault_class"] == "unrecoverable":
         lo, hi = r.get("alpha_lo"), r.get("alpha_hi")
         rng = "no alpha" if lo is None or pd.isna(lo) else f"[{lo:.3f}, {hi:.3f}]"
-        return (f"analysis conservative: alpha = {r['alpha_true']:.3f} outside {rng}, but the "
-                f"demand it cannot meet did not come before the end ({r['t_end_s']:.2f} s) or "
-                f"was met by the position loop's slack")
+        return (f"saturated but within the bounds: alpha = {r['alpha_true']:.3f} is outside "
+                f"{rng}, so the healthy rotors cannot meet the whole demand (they saturate), "
+                f"yet up to the end ({r['t_end_s']:.2f} s) the position error stayed at most "
+                f"{r['max_m']:.2f} m and the tilt at most {r['max_tilt_deg']:.0f} deg, inside "
+                f"the loss-of-control bounds (1 m, 60 deg)")
     if r["outcome"] == "error":
         return f"the case crashed: {r.get('outcome_detail')}"
     if not r.get("detected"):

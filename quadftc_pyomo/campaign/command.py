@@ -43,6 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="first time K spread cases with 1 worker and with --workers workers "
                         "(written to speedup.json)")
     p.add_argument("--no-report", action="store_true", help="skip report.md and the figures")
+    p.add_argument("--report-only", action="store_true",
+                   help="run no case: rebuild report.md and the figures from the store")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -112,13 +114,14 @@ def campaign_cli(args: argparse.Namespace) -> int:
         raise UserError("--out must name a folder; got an empty string")
     out = Path(args.out) if args.out else DEFAULT_ROOT / campaign.name
     cases = expand(campaign)  # every case validated before anything runs
-    if args.compare_workers:
+    if args.compare_workers and not args.report_only:
         n = workers or os.cpu_count() or 1
         t = compare_workers(campaign, cases, args.compare_workers, n, _mkdir(out))
         print(f"{t['cases']} cases: {t['wall_s_1']:.1f} s with 1 worker, "
               f"{t[f'wall_s_{n}']:.1f} s with {n}: speed-up {t['speedup']:.2f}")
     run = run_campaign(campaign, out, workers=workers, scheduler=args.scheduler,
-                       progress=not args.quiet and sys.stderr.isatty(), cases=cases)  # fmt: skip
+                       progress=not args.quiet and sys.stderr.isatty(), cases=cases,
+                       execute=not args.report_only)  # fmt: skip
     print_summary(run, out)
     if run.stop_signal is not None:
         return STOP_CODES.get(run.stop_signal, 130)

@@ -86,7 +86,7 @@ def _progress(total: int, show: bool):
 def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = False,
                  on_start: Callable[[str, int], None] | None = None,
-                 cases: list[Case] | None = None) -> CampaignRun:  # fmt: skip
+                 cases: list[Case] | None = None, execute: bool = True) -> CampaignRun:  # fmt: skip
     """Run every case of ``campaign`` that has no row in ``out`` yet.
 
     Parameters
@@ -104,6 +104,8 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | N
         ``on_start(hash, pid)`` when a local worker takes a case (tests).
     cases : list of Case, optional
         The cases to run, if already expanded (or a subset); default all of the campaign's.
+    execute : bool
+        False: run nothing, only read the rows of the store (``--report-only``).
     """
     cases = expand(campaign) if cases is None else list(cases)  # raises before writing
     executor = _executor(workers or os.cpu_count() or 1, scheduler, campaign.timeout_s)
@@ -126,16 +128,19 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | N
                 bar.update(1)
 
         with StopGuard() as guard:
-            tasks = [(c.hash, c.scenario, f"{campaign.source}: {c.describe()}") for c in todo]
+            tasks = [(c.hash, c.scenario, f"{campaign.source}: {c.describe()}") for c in todo
+                     if execute]
             executor.run(tasks, on_row, on_start, stop=lambda: stops.requested() is not None)
             signum = guard.signum
         if bar is not None:
             bar.close()
+        wall = time.perf_counter() - t0
+        if n_run[0]:
+            _write_timing(store.out, n_run[0], wall, workers, scheduler)
         mine = store.frame()
         mine = mine[mine["hash"].isin(by_hash)] if len(mine) else mine
-        return CampaignRun(len(cases), len(cases) - len(todo), n_run[0],
-                           time.perf_counter() - t0, mine.reset_index(drop=True), signum,
-                           os.getloadavg())
+        return CampaignRun(len(cases), len(cases) - len(todo), n_run[0], wall,
+                           mine.reset_index(drop=True), signum, os.getloadavg())
     finally:
         store.close()
 
@@ -153,6 +158,15 @@ def _write_meta(out: Path, campaign: Campaign, cases: list[Case], workers: int |
         "n_cases": len(cases),
         "executor": scheduler or f"local pool, {workers or os.cpu_count()} workers",
     })
+
+
+def _write_timing(out: Path, n_run: int, wall: float, workers: int | None,
+                  scheduler: str | None) -> None:  # fmt: skip
+    """``timing.json``: the last call that ran cases (the report quotes it)."""
+    atomic_write_json(out / "timing.json", {
+        "cases_run": n_run, "wall_s": wall, "per_case_s": wall / n_run,
+        "executor": scheduler or f"local pool, {workers or os.cpu_count()} workers",
+        "cores": os.cpu_count(), "load_average_at_end": list(os.getloadavg())})
 
 
 def summary_line(run: CampaignRun) -> str:

@@ -189,10 +189,16 @@ def _outcomes(rows: pd.DataFrame) -> pd.DataFrame:
 
 def _timing(run, out: Path) -> list[str]:
     rows = run.rows
-    lines = [f"- this call: {run.n_run} cases run in {run.wall_s:.1f} s wall "
-             f"({run.n_done_before} found in the store); load average at the end "
-             f"{run.load[0]:.1f} / {run.load[1]:.1f} / {run.load[2]:.1f} (1 / 5 / 15 min) on "
-             f"{os.cpu_count()} cores (other work on the machine slows the cases)"]
+    path = out / "timing.json"
+    last = json.loads(path.read_text()) if path.exists() else None
+    if last is None or run.n_run:
+        last = {"cases_run": run.n_run, "wall_s": run.wall_s, "load_average_at_end": run.load,
+                "cores": os.cpu_count(), "executor": "this call"}
+    load = last["load_average_at_end"]
+    lines = [f"- last call that ran cases: {last['cases_run']} cases in {last['wall_s']:.1f} s "
+             f"wall ({last['executor']}); load average at its end {load[0]:.1f} / "
+             f"{load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min) on {last['cores']} cores (other "
+             f"work on the machine slows the cases)"]
     if len(rows):
         lines.append(f"- per case (worker wall time, model building included): mean "
                      f"{rows['wall_s'].mean():.2f} s, max {rows['wall_s'].max():.2f} s; "
@@ -201,8 +207,8 @@ def _timing(run, out: Path) -> list[str]:
     if sp.exists():
         t = json.loads(sp.read_text())
         n = t["workers"]
-        lines.append(f"- speed-up, {t['cases']} cases spread over the campaign, measured in "
-                     f"this run: {t['wall_s_1']:.1f} s with 1 worker, {t[f'wall_s_{n}']:.1f} s "
+        lines.append(f"- speed-up (`--compare-workers`), {t['cases']} cases spread over the "
+                     f"campaign: {t['wall_s_1']:.1f} s with 1 worker, {t[f'wall_s_{n}']:.1f} s "
                      f"with {n} workers: {t['speedup']:.2f}x (load average before: "
                      f"{t.get('load_before', [float('nan')])[0]:.1f})")
     return lines

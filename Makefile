@@ -18,6 +18,7 @@ help:
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
 	@echo "make real-motors - rotor-lag study (results/real_motors.md, ~3 min on 2 cores)"
 	@echo "make campaign   - fault campaign campaigns/stuck_grid.yaml (results/campaigns/stuck_grid/)"
+	@echo "make sweeps     - issue 11: family and open choices, FDI ROC (results/sweeps/, results/fdi_roc.*; ~20 min)"
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -61,6 +62,11 @@ timings: $(BENCH_STAMP)
 campaign: $(STAMP)
 	$(PY) -m quadftc_pyomo campaign campaigns/stuck_grid.yaml --out results/campaigns/stuck_grid \
 		--compare-workers 40
+
+# issue 11 (docs/claims.md): campaigns resume; make reproduce reads results/sweeps/holds.json
+.PHONY: sweeps
+sweeps: $(STAMP)
+	$(PY) -m quadftc_pyomo.sweeps --out results --workers 2
 
 real-motors: $(STAMP)
 	$(PY) -m quadftc_pyomo.real_motors --out results

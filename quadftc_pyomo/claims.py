@@ -34,7 +34,13 @@ the paper shows the tracking on Fig. 6 without a number."""
 PERIOD_MS = 1e3 * ATTITUDE_PERIOD_S
 SRC = "alpha_change"  # the paper's scenario, source of the C* and T* rows
 MODES = ("healthy", "fault")
-CLAIM_FIELDS = ("id", "claim", "paper", "reproduced", "holds", "kind", "source", "note")
+CLAIM_FIELDS = ("id", "claim", "paper", "reproduced", "holds", "holds_when", "share", "kind",
+                "source", "note")
+SWEPT = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8")
+"""Claims whose verdict depends on the open choices: they get "holds when" and the share."""
+
+YAW_DRIFT_DEG = 10.0
+"""C9: under fault the yaw must drift beyond this (the healthy NMPC keeps it within ~0.1 deg)."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +52,8 @@ class Claim:
     paper: str
     reproduced: str
     holds: str  # "yes", "no" or "n/a"
+    holds_when: str = ""  # the condition found by `make sweeps` (results/sweeps/holds.json)
+    share: str = ""  # share of the trajectory family for which it holds
     kind: str = "result"
     source: str = ""
     note: str = ""
@@ -106,6 +114,16 @@ def late_detection_note(main: dict, f: dict) -> str:
     return note
 
 
+def beta_reading_note(main: dict, f: dict) -> str:
+    """The paper reads beta as a share of Omega_max; (42) makes it one of Omega_max^2."""
+    beta, a = main["fdi"]["beta"], f["alpha_true"]
+    step = (a * a + beta) ** 0.5 - a  # speed mismatch [Omega_max] giving beta Omega_max^2
+    return (f"Reading of beta: the paper calls beta = {beta:g} a mismatch of {100 * beta:g} % "
+            f"of Omega_max, but (41)-(42) compare ||d|| with sqrt(2) beta Omega_max^2, a "
+            f"squared-speed mismatch; near the stuck speed {a:.2f} Omega_max that is a speed "
+            f"mismatch of {100 * step:.2f} % of Omega_max.")
+
+
 def fault_event_claims(main: dict, k: int, label: str,
                        ids: tuple[str, str, str]) -> list[Claim]:
     """Detection, isolation and stuck-value estimate of the paper's fault event ``k``.
@@ -132,7 +150,9 @@ def fault_event_claims(main: dict, k: int, label: str,
               f"<= {DETECTION_DELAY_S:g} s",
               _fmt(delay, ".3f", " s") if f and f["detected"] else "not detected",
               _yes(delay is not None and delay <= DETECTION_DELAY_S + 1e-9), source=SRC,
-              note=late_detection_note(main, f) if late else ""),
+              note=" ".join(x for x in (late_detection_note(main, f) if late else "",
+                                         beta_reading_note(main, f) if k == 0 and f else "")
+                            if x)),
         Claim(isolate_id, f"Stuck rotor isolated after '{label}'", f"rotor {STUCK_ROTOR}",
               f"rotor {f['rotor_isolated']}" if f and f["detected"] else "not isolated",
               _yes(bool(f) and f["rotor_isolated"] == STUCK_ROTOR), source=SRC),
@@ -153,25 +173,59 @@ def tracking_claim(main: dict) -> list[Claim]:
         _yes(main["outcome"] == "completed" and _rms_kept(tr)), source=SRC)]
 
 
-def yaw_claim(main: dict) -> list[Claim]:
-    """C9: under fault the yaw is given up: the fault NMPC ran."""
-    yaw = main.get("yaw", {})
-    return [Claim(
-        "C9", "Yaw given up under fault (not controlled by (28))", "yaw uncontrolled",
-        f"max |psi| healthy {_fmt(yaw.get('max_abs_psi_healthy_deg'), '.2f', ' deg')}, "
-        f"under fault {_fmt(yaw.get('max_abs_psi_fault_deg'), '.1f', ' deg')}",
-        _yes(main["nmpc"]["fault"]["n"] > 0), source=SRC)]
+def yaw_claim(main: dict, yaw: dict | None = None) -> list[Claim]:
+    """C9: under fault the yaw is given up and its torque predicted by (26).
+
+    ``yaw`` is :func:`quadftc_pyomo.sweeps.checks.yaw_report` of the run's log:
+    holds when, at every fault step with an exact estimate, the NMPC's yaw torque
+    and the applied one equal (26) recomputed from the logged references, and the
+    yaw drifts beyond :data:`YAW_DRIFT_DEG` (it is not regulated). Without a log
+    report the row cannot hold.
+    """
+    from .sweeps.checks import YAW_TORQUE_TOL
+
+    y = main.get("yaw", {})
+    text = (f"max |psi| healthy {_fmt(y.get('max_abs_psi_healthy_deg'), '.2f', ' deg')}, "
+            f"under fault {_fmt(y.get('max_abs_psi_fault_deg'), '.1f', ' deg')}")
+    ok = False
+    if yaw is not None:
+        worst = max(yaw["max_applied_vs_26"] or 0.0, yaw["max_logged_vs_26"] or 0.0)
+        ok = (main["nmpc"]["fault"]["n"] > 0 and yaw["checked_steps"] > 0
+              and yaw["max_applied_vs_26"] is not None and worst <= YAW_TORQUE_TOL
+              and (yaw["max_abs_psi_fault_deg"] or 0.0) > YAW_DRIFT_DEG)
+        text += (f"; applied yaw torque = (26) on {yaw['checked_steps']} of "
+                 f"{yaw['fault_steps']} fault steps (within {YAW_TORQUE_TOL:g} b Omega_max^2: "
+                 f"{_yes(worst <= YAW_TORQUE_TOL)})")
+    return [Claim("C9", "Yaw given up under fault, its torque predicted by (26)",
+                  "yaw uncontrolled", text, _yes(ok), source=SRC)]
 
 
-def rotor_bounds_claim(main: dict) -> list[Claim]:
-    """C10: every rotor-speed reference inside [0, Omega_max]."""
+def rotor_bounds_claim(main: dict, clips: dict[str, dict] | None = None) -> list[Claim]:
+    """C10: rotor-speed references inside [0, Omega_max] by (20), (25), not by the clip.
+
+    ``clips`` is :func:`quadftc_pyomo.sweeps.checks.clip_report` per run name:
+    holds when no run's final clip changed a reference beyond the solver
+    tolerance, the recomputed references match the logged ones, and some run
+    had the constraints active (else the check says nothing about them).
+    """
+    from .sweeps.checks import CLIP_TOL
+
     rs = main.get("rotor_speeds", {})
     failures = sum(main["nmpc"][m]["solver_failures"] for m in MODES)
-    return [Claim(
-        "C10", "Rotor-speed references inside [0, Omega_max] (20), (25)", "yes",
-        f"[{_fmt(rs.get('ref_min_rpm'), '.0f')}, {_fmt(rs.get('ref_max_rpm'), '.0f')}] rpm; "
-        f"{failures} fallback(s)",
-        _yes(bool(rs.get("refs_within_bounds"))), source=SRC)]
+    text = (f"[{_fmt(rs.get('ref_min_rpm'), '.0f')}, {_fmt(rs.get('ref_max_rpm'), '.0f')}] rpm; "
+            f"{failures} fallback(s)")
+    ok = False
+    if clips:
+        clipped = sum(c["clipped_steps"] for c in clips.values())
+        active = {n: c["at_bound_steps"] for n, c in sorted(clips.items()) if c["at_bound_steps"]}
+        ok = (bool(rs.get("refs_within_bounds")) and clipped == 0 and bool(active)
+              and all(c["logged_match"] for c in clips.values()))
+        text += (f"; clip changed a reference (by > {CLIP_TOL:g} Omega_max^2) on {clipped} of "
+                 f"{sum(c['steps'] for c in clips.values())} steps of {len(clips)} runs; "
+                 "constraints active (a reference on a bound) in "
+                 + (", ".join(f"{n} ({k} steps)" for n, k in active.items()) or "no run"))
+    return [Claim("C10", "Rotor-speed references inside [0, Omega_max] by (20), (25)", "yes",
+                  text, _yes(ok), source=SRC)]
 
 
 def _timed(main: dict, rebuild: dict | None) -> list[tuple[str, dict]]:
@@ -301,7 +355,9 @@ def noise_claim(noise_limits: dict[float, float | None]) -> list[Claim]:
 
 def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
                  improved: dict[str, dict] | None = None,
-                 noise_limits: dict[float, float | None] | None = None) -> list[Claim]:
+                 noise_limits: dict[float, float | None] | None = None,
+                 checks: dict[str, dict] | None = None,
+                 holds: dict | None = None) -> list[Claim]:
     """Claims of the paper checked against the runs' summaries.
 
     Parameters
@@ -316,15 +372,22 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
         summary.json of the scenarios run with ``inversion: attitude`` (D14), by name.
     noise_limits : dict, optional
         :func:`quadftc_pyomo.noise_study.clean_limits` of the noise study.
+    checks : dict, optional
+        Log checks by run name, ``{"clip": clip_report, "yaw": yaw_report}``
+        (``results/claim_checks.json``, :mod:`quadftc_pyomo.sweeps.checks`); C9 and
+        C10 cannot hold without them.
+    holds : dict, optional
+        ``results/sweeps/holds.json``: "holds when" and shares of the :data:`SWEPT` rows.
     """
     t1, t2 = FAULT_TIMES_S
-    return [
+    checks = checks or {}
+    rows = [
         *nominal_claims(main),
         *fault_event_claims(main, 0, f"stuck at previous speed at {t1} s", ("C2", "C3", "C4")),
         *fault_event_claims(main, 1, f"stuck value change at {t2} s", ("C5", "C6", "C7")),
         *tracking_claim(main),
-        *yaw_claim(main),
-        *rotor_bounds_claim(main),
+        *yaw_claim(main, checks.get(SRC, {}).get("yaw")),
+        *rotor_bounds_claim(main, {n: c["clip"] for n, c in checks.items() if "clip" in c}),
         *mean_time_claims(main, rebuild),
         *real_time_claim(main, rebuild),
         *fault_slower_claim(main),
@@ -332,6 +395,9 @@ def paper_claims(main: dict, rebuild: dict | None, others: dict[str, dict],
         *improvement_claims(main, others, improved or {}),
         *noise_claim(noise_limits or {}),
     ]
+    from .sweeps.report import with_sweeps
+
+    return with_sweeps(rows, holds)
 
 
 def claims_csv(rows: list[Claim]) -> str:
@@ -345,18 +411,31 @@ def claims_csv(rows: list[Claim]) -> str:
 
 
 def claims_markdown(rows: list[Claim], header: str = "") -> str:
-    """The rows as ``claims.md``: a table, then the notes."""
+    """The rows as ``claims.md``: a table, how each check would fail, then the notes."""
+    from .sweeps.failures import how_it_fails
+
     out = ["# The paper's claims, checked", "",
            "Generated by `make reproduce` from the runs' `summary.json`; do not edit by hand.",
            "Rows T* depend on the machine (2-core runner) and are left out of the regression",
            "test; row N1 is checked by the slow test of the noise study. `holds` says",
-           "whether this reproduction confirms the paper's statement.", ""]
+           "whether this reproduction's run of the paper's scenario confirms the paper's",
+           "statement; for C1-C8 the verdict that counts is `holds when` and `share`, from",
+           "`make sweeps` (results/sweeps/holds.md): the share of the family of plausible",
+           "paper flights (quadftc_pyomo/family.py, at today's choices) for which it holds,",
+           "and the conditions found over the family and the open choices.", ""]
     if header:
         out += [header, ""]
-    out += ["| id | claim | paper | this package | holds |", "| --- | --- | --- | --- | --- |"]
+    out += ["| id | claim | paper | this package | holds | holds when | share of the family |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
-        cells = (r.id, r.claim, r.paper, r.reproduced, r.holds)
+        cells = (r.id, r.claim, r.paper, r.reproduced, r.holds, r.holds_when or "—",
+                 r.share or "—")
         out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    if any(r.holds_when for r in rows):
+        out += ["", "![detection delay over the family and the choices]"
+                    "(sweeps/detection_delay.png)"]
+    out += ["", "## How each check would fail", ""]
+    out += [f"- **{r.id}** fails on {how_it_fails(r.id)}" for r in rows]
     notes = [r for r in rows if r.note]
     if notes:
         out += ["", "## Notes", ""]

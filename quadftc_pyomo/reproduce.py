@@ -6,8 +6,11 @@ scenario files for the "various fault events" claims, and every scenario
 with a fault once more with the FL inversion at the attitude rate (D14), and the
 gyro-noise study of :mod:`quadftc_pyomo.noise_study`, then writes
 ``results/claims.csv`` and ``results/claims.md`` and regenerates
-``docs/equations.md``. Every number comes from the runs' ``summary.json``; the
-claims themselves are in :mod:`quadftc_pyomo.claims`.
+``docs/equations.md``. Every number comes from the runs' ``summary.json`` and,
+for C9 and C10, from checks of their logs (:mod:`quadftc_pyomo.sweeps.checks`,
+written to ``results/claim_checks.json``); the "holds when" column and the
+shares are read from ``results/sweeps/holds.json`` (``make sweeps``, committed).
+The claims themselves are in :mod:`quadftc_pyomo.claims`.
 """
 
 from __future__ import annotations
@@ -38,20 +41,30 @@ def _solver_line(summary: dict) -> str:
             f"{info.get('ipopt_version', '?')} through {info.get('route', '?')}.")
 
 
+def log_checks(res) -> dict:
+    """C9 and C10 checks of one run's log (:mod:`quadftc_pyomo.sweeps.checks`)."""
+    from .sweeps.checks import clip_report, yaw_report
+
+    return {"clip": clip_report(res.log, res.params), "yaw": yaw_report(res.log, res.params)}
+
+
 def run_all(scen: Path, out: Path, rebuild: bool = True):
-    """Every closed-loop run of ``make reproduce``; their summaries.
+    """Every closed-loop run of ``make reproduce``; their summaries and log checks.
 
     Returns
     -------
     tuple
-        ``(main, rebuild, others, improved)`` as :func:`quadftc_pyomo.claims.paper_claims`
-        takes them: alpha_change on the persistent path, on the rebuild path (None
-        without ``rebuild``), the other scenario files and the D14 runs, by name.
+        ``(main, rebuild, others, improved, checks)`` as
+        :func:`quadftc_pyomo.claims.paper_claims` takes them: alpha_change on the
+        persistent path, on the rebuild path (None without ``rebuild``), the other
+        scenario files and the D14 runs, by name, and :func:`log_checks` of
+        alpha_change and the other scenario files, by name.
     """
     from .runner import run
     from .scenario import load_scenario
 
     main_res = run(scen / "alpha_change.yaml", out / "alpha_change", solver="persistent")
+    checks = {"alpha_change": log_checks(main_res)}
     print(f"alpha_change (persistent): {main_res.summary['outcome']}")
     rebuilt = None
     if rebuild:
@@ -65,21 +78,25 @@ def run_all(scen: Path, out: Path, rebuild: bool = True):
         if path.stem != "alpha_change":
             res = run(sc, out / path.stem, solver="persistent")
             others[path.stem] = res.summary
+            checks[path.stem] = log_checks(res)
             print(f"{path.stem}: {res.summary['outcome']}")
         if sc.faults:
             d14 = with_attitude_rate_inversion(sc)
             res = run(d14, out / d14.name, solver="persistent", figures=False)
             improved[path.stem] = res.summary
             print(f"{d14.name}: {res.summary['outcome']}")
-    return main_res.summary, rebuilt, others, improved
+    return main_res.summary, rebuilt, others, improved, checks
 
 
 def main(argv: list[str] | None = None) -> int:
     """``make reproduce``: every run, the noise study, claims.{csv,md}, docs/equations.md."""
+    import json
+
     from .atomic import atomic_write_text
     from .equations import main as equations_main
     from .noise_study import clean_limits, write_study
     from .scenario import load_scenario
+    from .sweeps.holds import load_holds
 
     ap = argparse.ArgumentParser(prog="python -m quadftc_pyomo.reproduce")
     ap.add_argument("--out", default="results")
@@ -88,13 +105,17 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     scen = ROOT / "scenarios"
     try:
-        main_summary, rebuild, others, improved = run_all(scen, out, not args.no_rebuild)
+        main_summary, rebuild, others, improved, checks = run_all(scen, out,
+                                                                  not args.no_rebuild)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
     print("noise study ...")
     study = write_study(load_scenario(scen / "alpha_change.yaml"), out)
-    rows = paper_claims(main_summary, rebuild, others, improved, clean_limits(study))
+    atomic_write_text(out / "claim_checks.json", json.dumps(checks, indent=1, sort_keys=True)
+                      + "\n")
+    rows = paper_claims(main_summary, rebuild, others, improved, clean_limits(study), checks,
+                        load_holds(out / "sweeps"))
     atomic_write_text(out / "claims.csv", claims_csv(rows))
     atomic_write_text(out / "claims.md", claims_markdown(rows, _solver_line(main_summary)))
     print(out / "claims.md")

@@ -64,7 +64,10 @@ def test_fault_event_claims_hold_for_a_fast_correct_detection(k, ids):
     rows = C.fault_event_claims(MAIN, k, "event", ids)
     assert _holds(rows) == dict.fromkeys(ids, "yes")
     assert rows[2].paper == f"{ALPHA[k]:.2f}"
-    assert not any(r.note for r in rows)
+    # only the first event's detection row carries a note: the reading of beta
+    assert [bool(r.note) for r in rows] == [k == 0, False, False]
+    if k == 0:
+        assert rows[0].note.startswith("Reading of beta") and "0.75 % of Omega_max" in rows[0].note
 
 
 @pytest.mark.parametrize("k, ids", [(0, ("C2", "C3", "C4")), (1, ("C5", "C6", "C7"))])
@@ -104,17 +107,59 @@ def test_tracking_claim_needs_completion_and_a_small_rms():
     assert C.tracking_claim(_main(outcome="diverged"))[0].holds == "no"
 
 
-def test_yaw_claim_needs_fault_nmpc_steps():
-    assert C.yaw_claim(MAIN)[0].holds == "yes"
-    assert C.yaw_claim(_main(nmpc__fault__n=0))[0].holds == "no"
+YAW = {"fault_steps": 124, "checked_steps": 123, "max_applied_vs_26": 3e-9,
+       "max_logged_vs_26": 3e-9, "max_abs_psi_healthy_deg": 0.06, "max_abs_psi_fault_deg": 227.8}
+CLIP = {"clipped_steps": 0, "at_bound_steps": 0, "steps": 400, "max_excess": 0.0,
+        "pre_min_sq": 0.4, "pre_max_sq": 0.5, "logged_match": True}
 
 
-def test_rotor_bounds_claim_follows_the_summary_and_counts_fallbacks():
-    assert C.rotor_bounds_claim(MAIN)[0].holds == "yes"
+def test_yaw_claim_needs_26_applied_and_the_yaw_left_to_drift():
+    assert C.yaw_claim(MAIN, YAW)[0].holds == "yes"
+    assert C.yaw_claim(MAIN)[0].holds == "no"  # no log check: cannot hold
+    assert C.yaw_claim(_main(nmpc__fault__n=0), YAW)[0].holds == "no"
+    assert C.yaw_claim(MAIN, {**YAW, "max_applied_vs_26": 0.01})[0].holds == "no"
+    assert C.yaw_claim(MAIN, {**YAW, "max_logged_vs_26": 0.01})[0].holds == "no"
+    assert C.yaw_claim(MAIN, {**YAW, "checked_steps": 0, "max_applied_vs_26": None,
+                              "max_logged_vs_26": None})[0].holds == "no"
+    assert C.yaw_claim(MAIN, {**YAW, "max_abs_psi_fault_deg": C.YAW_DRIFT_DEG})[0].holds == "no"
+
+
+def test_rotor_bounds_claim_needs_no_clip_and_some_active_constraint():
+    active = {**CLIP, "at_bound_steps": 19}
+    clips = {"alpha_change": CLIP, "rotor_switch": active}
+    row = C.rotor_bounds_claim(MAIN, clips)[0]
+    assert row.holds == "yes" and "rotor_switch (19 steps)" in row.reproduced
+    assert C.rotor_bounds_claim(MAIN)[0].holds == "no"  # no log check: cannot hold
+    assert C.rotor_bounds_claim(MAIN, {"alpha_change": CLIP})[0].holds == "no"  # never active
+    assert C.rotor_bounds_claim(MAIN, {**clips, "x": {**CLIP, "clipped_steps": 1}})[0].holds == "no"
+    assert C.rotor_bounds_claim(MAIN, {**clips, "x": {**CLIP, "logged_match": False}}
+                                )[0].holds == "no"
     row = C.rotor_bounds_claim(_main(rotor_speeds__refs_within_bounds=False,
                                      nmpc__healthy__solver_failures=2,
-                                     nmpc__fault__solver_failures=1))[0]
+                                     nmpc__fault__solver_failures=1), clips)[0]
     assert row.holds == "no" and "3 fallback(s)" in row.reproduced
+
+
+def test_swept_rows_get_their_condition_and_share():
+    holds = {"family": {"shares": {c: [13, 42] for c in C.SWEPT},
+                        "by_heading": {c: {"never": [0.0]} for c in C.SWEPT}},
+             "choices": {"when": {c: {"beta": "beta <= 0.005"} for c in C.SWEPT}}}
+    rows = C.paper_claims(MAIN, None, {}, holds=holds)
+    swept = [r for r in rows if r.id in C.SWEPT]
+    assert len(swept) == len(C.SWEPT)
+    assert all(r.share == "13/42 (31 %)" and "beta <= 0.005" in r.holds_when for r in swept)
+    assert all(not r.holds_when for r in rows if r.id not in C.SWEPT)
+    bare = C.paper_claims(MAIN, None, {})
+    assert all(r.holds_when.startswith("not swept") for r in bare if r.id in C.SWEPT)
+
+
+def test_every_row_says_how_it_would_fail():
+    rows = C.paper_claims(MAIN, MAIN, {"nominal": MAIN}, {"alpha_change": MAIN},
+                          {1000.0: 0.0, 100.0: 0.0})
+    text = C.claims_markdown(rows)
+    for r in rows:
+        assert f"- **{r.id}** fails on " in text
+        assert "fails on ?" not in text
 
 
 def test_mean_time_claims_compare_with_the_paper_per_mode():
@@ -176,4 +221,5 @@ def test_paper_claims_lists_the_families_in_order():
                                     "C10", "T1", "T2", "T3", "T4", "S1", "I1", "N1"]
     text = C.claims_markdown(rows, "header line")
     assert "header line" in text and text.count("\n| ") == len(rows) + 2
+    assert "| holds when | share of the family |" in text
     assert C.claims_csv(rows).count("\n") == len(rows) + 1

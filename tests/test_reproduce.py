@@ -10,10 +10,11 @@ import pytest
 
 from quadftc_pyomo.claims import CLAIM_FIELDS, claims_csv, paper_claims
 from quadftc_pyomo.noise_study import clean_limits
-from quadftc_pyomo.reproduce import with_attitude_rate_inversion
+from quadftc_pyomo.reproduce import log_checks, with_attitude_rate_inversion
 from quadftc_pyomo.runner import run
 from quadftc_pyomo.scenario import load_scenario
 from quadftc_pyomo.summary import SCHEMA_VERSION
+from quadftc_pyomo.sweeps.holds import load_holds
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "results"
@@ -40,6 +41,13 @@ def _non_timing(rows: list[dict]) -> list[dict]:
 
 def _summary(name: str) -> dict:
     return json.loads((RESULTS / name / "summary.json").read_text())
+
+
+def _checks() -> dict:
+    path = RESULTS / "claim_checks.json"
+    if not path.exists():
+        pytest.fail("results/claim_checks.json missing: run `make reproduce` and commit results/")
+    return json.loads(path.read_text())
 
 
 def test_claims_table_has_its_columns_and_every_claim():
@@ -70,16 +78,25 @@ def test_committed_claims_follow_from_committed_summaries():
         {name: _summary(name) for name in OTHERS},
         {name: _summary(f"{name}_d14") for name in WITH_FAULT},
         clean_limits(pd.read_csv(RESULTS / "noise_study.csv")),
+        _checks(),
+        load_holds(RESULTS / "sweeps"),
     )
     assert _rows(claims_csv(rows)) == _committed()
+
+
+def test_committed_checks_cover_every_scenario_run():
+    assert set(_checks()) == set(SCENARIOS)
 
 
 def test_fresh_runs_reproduce_the_committed_claims(tmp_path):
     # guards against change: a fresh run of every scenario (persistent path)
     # must give the committed non-timing claims to the printed precision
-    main = run(SCENARIOS["alpha_change"], solver="persistent").summary
-    others = {n: run(SCENARIOS[n], solver="persistent").summary for n in OTHERS}
+    res = {n: run(SCENARIOS[n], solver="persistent") for n in SCENARIOS}
+    main = res["alpha_change"].summary
+    others = {n: res[n].summary for n in OTHERS}
     improved = {n: run(with_attitude_rate_inversion(SCENARIOS[n]), solver="persistent").summary
                 for n in WITH_FAULT}
-    fresh = _non_timing(_rows(claims_csv(paper_claims(main, None, others, improved))))
+    checks = json.loads(json.dumps({n: log_checks(r) for n, r in res.items()}))
+    fresh = _non_timing(_rows(claims_csv(paper_claims(main, None, others, improved, None,
+                                                      checks, load_holds(RESULTS / "sweeps")))))
     assert fresh == _non_timing(_committed())

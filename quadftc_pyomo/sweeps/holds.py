@@ -1,0 +1,134 @@
+"""Shares of the family and "holds when" conditions, from the campaign rows.
+
+Reads ``results/sweeps/claims_family/rows.jsonl`` and
+``results/sweeps/claims_choices/rows.jsonl`` (written by ``make sweeps``) and
+writes ``holds.json`` (read by ``make reproduce`` into ``results/claims.md``),
+``holds.md`` and ``detection_delay.png`` beside them. Every number comes from
+the rows; the tests of a claim are those of :func:`.choices.row_claims`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from ..family import parse_label
+from .choices import BETAS, DEFAULTS, FDI_HZ, Q_DTAU, row_claims
+
+CLAIM_IDS = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8")
+HOLDS_FILE = "holds.json"
+
+
+def read_rows(folder: Path, hashes: set[str] | None = None) -> pd.DataFrame:
+    """One campaign's rows (today's ``hashes`` only, if given), with the family
+    member's a_lat, heading and vertical as columns."""
+    df = pd.read_json(folder / "rows.jsonl", lines=True)
+    if hashes is not None:
+        df = df[df["hash"].isin(hashes)].reset_index(drop=True)
+    members = [parse_label(x) for x in df["case.trajectory"]]
+    df["a_lat"] = [m.a_lat for m in members]
+    df["heading"] = [m.heading_deg for m in members]
+    df["vertical"] = [m.vertical for m in members]
+    return df
+
+
+def with_claims(df: pd.DataFrame, alpha_tol: float, rms_target: float) -> pd.DataFrame:
+    """``df`` with one boolean column per claim id."""
+    rows = [row_claims(r, alpha_tol, rms_target) for r in df.to_dict("records")]
+    return pd.concat([df.reset_index(drop=True), pd.DataFrame(rows, columns=CLAIM_IDS)], axis=1)
+
+
+def condition(values: list, holds: list[bool], name: str, unit: str = "") -> str:
+    """Where a claim holds along one sorted axis, as a short text ("a_lat >= 0.4 m/s^2")."""
+    ok = [v for v, h in zip(values, holds, strict=True) if h]
+    if not ok:
+        return "never"
+    if len(ok) == len(values):
+        return "always"
+    k = values.index(ok[0])
+    if ok == values[k:]:
+        return f"{name} >= {ok[0]:g}{unit}"
+    if ok == values[:len(ok)]:
+        return f"{name} <= {ok[-1]:g}{unit}"
+    return f"{name} in {_fmt_list(ok)}{unit}"
+
+
+def _fmt_list(values) -> str:
+    return "{" + ", ".join(f"{v:g}" for v in values) + "}"
+
+
+def family_summary(fam: pd.DataFrame) -> dict:
+    """Shares over the family and, per claim, the a_lat condition per heading."""
+    out = {"n": len(fam), "alpha1_min": float(fam["alpha_true"].min()),
+           "alpha1_max": float(fam["alpha_true"].max()), "shares": {}, "by_heading": {}}
+    a_all = sorted(set(fam["a_lat"]))
+    for c in CLAIM_IDS:
+        out["shares"][c] = [int(fam[c].sum()), len(fam)]
+        by: dict[str, list[float]] = {}
+        for h in sorted(set(fam.loc[fam["a_lat"] > 0, "heading"])):
+            sub = fam[(fam["heading"] == h) | (fam["a_lat"] == 0)]
+            holds = [bool(sub.loc[sub["a_lat"] == a, c].all()) for a in a_all]
+            by.setdefault(condition(a_all, holds, "a_lat", " m/s^2"), []).append(h)
+        out["by_heading"][c] = {k: v for k, v in by.items()}
+    return out
+
+
+def choices_summary(ch: pd.DataFrame) -> dict:
+    """Per claim and axis, where it holds with the other choices at today's values."""
+    axes = {"a_lat": ("a_lat", sorted(set(ch["a_lat"])), " m/s^2"),
+            "beta": ("fdi.beta", list(BETAS), ""),
+            "Q_dtau": ("case.variant", sorted(Q_DTAU, key=Q_DTAU.get), ""),
+            "fdi_hz": ("rates.fdi_hz", sorted(FDI_HZ), " Hz")}
+    today = {"a_lat": 0.0, "fdi.beta": DEFAULTS["beta"], "case.variant": DEFAULTS["q_dtau"],
+             "rates.fdi_hz": DEFAULTS["fdi_hz"]}
+    ch = ch.assign(**{"fdi.beta": ch["case.fdi.beta"].astype(float),
+                      "rates.fdi_hz": ch["case.rates.fdi_hz"].astype(float)})
+    out = {"n": len(ch), "shares": {}, "when": {}}
+    for c in CLAIM_IDS:
+        out["shares"][c] = [int(ch[c].sum()), len(ch)]
+        when = {}
+        for name, (col, values, unit) in axes.items():
+            others = [k for k in today if k != col]
+            sub = ch[(ch[others] == pd.Series({k: today[k] for k in others})).all(axis=1)]
+            holds = [bool(sub.loc[sub[col] == v, c].all()) and bool((sub[col] == v).any())
+                     for v in values]
+            shown = [Q_DTAU[v] for v in values] if name == "Q_dtau" else values
+            when[name] = condition(shown, holds, name, unit)
+        out["when"][c] = when
+    return out
+
+
+def summarise(fam: pd.DataFrame, ch: pd.DataFrame, alpha_tol: float, rms_target: float) -> dict:
+    """Both summaries from the rows of the two campaigns."""
+    fam = with_claims(fam, alpha_tol, rms_target)
+    ch = with_claims(ch, alpha_tol, rms_target)
+    return {"family": family_summary(fam), "choices": choices_summary(ch),
+            "errors": int((fam["outcome"] == "error").sum() + (ch["outcome"] == "error").sum())}
+
+
+def write_holds(folder: Path) -> dict:
+    """Write ``holds.json``, ``holds.md`` and ``detection_delay.png`` into ``folder``."""
+    from ..atomic import atomic_write_text
+    from ..claims import ALPHA_TOL, RMS_TARGET_M
+    from .choices import current_hashes
+    from .figure import delay_figure
+    from .report import holds_markdown
+
+    hashes = current_hashes()
+    fam = read_rows(folder / "claims_family", hashes["claims_family"])
+    ch = read_rows(folder / "claims_choices", hashes["claims_choices"])
+    missing = sum(len(h) for h in hashes.values()) - len(fam) - len(ch)
+    s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M)
+    s["missing"] = missing
+    atomic_write_text(folder / HOLDS_FILE, json.dumps(s, indent=1, sort_keys=True) + "\n")
+    atomic_write_text(folder / "holds.md", holds_markdown(s))
+    delay_figure(fam, ch, folder / "detection_delay.png")
+    return s
+
+
+def load_holds(folder: Path) -> dict | None:
+    """The committed ``holds.json``, or None when ``make sweeps`` has not run."""
+    p = Path(folder) / HOLDS_FILE
+    return json.loads(p.read_text()) if p.exists() else None

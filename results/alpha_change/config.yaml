@@ -1,9 +1,21 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/alpha_change.yaml. Schema: docs/scenario.md
+schema_version: 4
 name: alpha_change
+duration: 4.0
 description: 'Paper Sec. 4: rotor 4 stuck at its previous speed (alpha_1 = 0.66) from
   2.5 s, then at alpha_2 = 0.68 from 3 s to the end at 4 s.'
-duration: 4.0
+vehicle:
+  m: 0.028
+  Jx: 1.4e-05
+  Jy: 1.4e-05
+  Jz: 2.2e-05
+  L: 0.065
+  K_T: 3.16e-10
+  b: 7.94e-12
+  Omega_max: 22000.0
+  g: 9.81
+  tau_m: 0.0
 rates:
   plant_hz: 1000.0
   attitude_hz: 100.0
@@ -48,12 +60,11 @@ controller:
     eps_max_deg: 30.0
     T_max_ratio: 0.9
     inversion: position
+  rotor_model: instant
+  tau_m: vehicle
 fdi:
-  enabled: true
+  mode: paper
   beta: 0.01
-noise:
-  gyro_std: 0.0
-  seed: 0
 faults:
 - t: 2.5
   rotor: 4
@@ -61,3 +72,13 @@ faults:
 - t: 3.0
   rotor: 4
   alpha: 0.68
+noise:
+  gyro_std: 0.0
+  gyro_bias_std: 0.0
+  attitude_std: 0.0
+  attitude_bias_std: 0.0
+  position_std: 0.0
+  position_bias_std: 0.0
+  velocity_std: 0.0
+  velocity_bias_std: 0.0
+  seed: 0

@@ -1,9 +1,21 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/low_stuck.yaml. Schema: docs/scenario.md
+schema_version: 4
 name: low_stuck_d14
+duration: 4.0
 description: Rotor 1 stuck at alpha = 0.6 (below hover) from 2.0 s to the end at 4
   s.
-duration: 4.0
+vehicle:
+  m: 0.028
+  Jx: 1.4e-05
+  Jy: 1.4e-05
+  Jz: 2.2e-05
+  L: 0.065
+  K_T: 3.16e-10
+  b: 7.94e-12
+  Omega_max: 22000.0
+  g: 9.81
+  tau_m: 0.0
 rates:
   plant_hz: 1000.0
   attitude_hz: 100.0
@@ -48,13 +60,22 @@ controller:
     eps_max_deg: 30.0
     T_max_ratio: 0.9
     inversion: attitude
+  rotor_model: instant
+  tau_m: vehicle
 fdi:
-  enabled: true
+  mode: paper
   beta: 0.01
-noise:
-  gyro_std: 0.0
-  seed: 0
 faults:
 - t: 2.0
   rotor: 1
   alpha: 0.6
+noise:
+  gyro_std: 0.0
+  gyro_bias_std: 0.0
+  attitude_std: 0.0
+  attitude_bias_std: 0.0
+  position_std: 0.0
+  position_bias_std: 0.0
+  velocity_std: 0.0
+  velocity_bias_std: 0.0
+  seed: 0

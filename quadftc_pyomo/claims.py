@@ -115,13 +115,15 @@ def late_detection_note(main: dict, f: dict) -> str:
 
 
 def beta_reading_note(main: dict, f: dict) -> str:
-    """The paper reads beta as a share of Omega_max; (42) makes it one of Omega_max^2."""
+    """The paper reads beta as sqrt(beta) Omega_max of speed; (42) makes it beta Omega_max^2."""
     beta, a = main["fdi"]["beta"], f["alpha_true"]
     step = (a * a + beta) ** 0.5 - a  # speed mismatch [Omega_max] giving beta Omega_max^2
-    return (f"Reading of beta: the paper calls beta = {beta:g} a mismatch of {100 * beta:g} % "
-            f"of Omega_max, but (41)-(42) compare ||d|| with sqrt(2) beta Omega_max^2, a "
-            f"squared-speed mismatch; near the stuck speed {a:.2f} Omega_max that is a speed "
-            f"mismatch of {100 * step:.2f} % of Omega_max.")
+    return (f"Reading of beta: the paper (Sec. 4) calls beta = {beta:g} \"an acceptable speed "
+            f"tracking mismatch of {100 * beta ** 0.5:g} % of the maximum rotor speed\", i.e. "
+            f"sqrt(beta); but (41)-(42) compare ||d|| with sqrt(2) beta Omega_max^2, a mismatch "
+            f"of squared speeds of beta Omega_max^2, which is sqrt(beta) Omega_max only from a "
+            f"rotor at rest; near the stuck speed {a:.2f} Omega_max it is a speed mismatch of "
+            f"{100 * step:.2f} % of Omega_max.")
 
 
 def fault_event_claims(main: dict, k: int, label: str,

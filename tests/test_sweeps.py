@@ -179,3 +179,17 @@ def test_the_committed_holds_follow_from_the_committed_rows():
     s["missing"] = sum(len(v) for v in h.values()) - len(fam) - len(ch)
     assert json.loads(json.dumps(s)) == json.loads((folder / "holds.json").read_text())
     assert s["missing"] == 0 and s["errors"] == 0
+
+
+def test_the_committed_roc_tables_follow_from_the_committed_flights(tmp_path):
+    import shutil
+
+    src = ROOT / "results" / "fdi_roc.csv"
+    if not src.exists():
+        pytest.fail("results/fdi_roc.csv missing: run `make sweeps` and commit it")
+    shutil.copy(src, tmp_path / "fdi_roc.csv")
+    tab = roc.write_roc_tables(tmp_path)
+    assert (tmp_path / "fdi_roc.md").read_text() == (ROOT / "results" / "fdi_roc.md").read_text()
+    # the free flights resolve one alarm per minute: 3 min per cell
+    free = tab[tab["minutes"].notna()]
+    assert (free["minutes"] >= 2.99).all() and (free["per_min_ub95"].dropna() <= 1.01).all()

@@ -150,6 +150,17 @@ def _base_scenario():
 
 
 # ------------------------------------------------------------------ campaigns
+def test_the_newest_row_of_a_case_is_read(tmp_path):
+    from quadftc_pyomo.sweeps.holds import read_rows
+
+    rows = [{"hash": h, "index": 0, "case.trajectory": "a0_h0_climb", "delay_s": d}
+            for h, d in (("old", 0.3), ("new", 0.2))]
+    rows.append({"hash": "x", "index": 1, "case.trajectory": "a0.1_h90_climb", "delay_s": 0.1})
+    (tmp_path / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    df = read_rows(tmp_path)
+    assert list(df["hash"]) == ["new", "x"] and list(df["heading"]) == [0.0, 90.0]
+
+
 def test_the_choices_campaign_has_the_documented_product():
     assert len(expand(choices_campaign(base_scenario()))) == 6 * 4 * 3 * 2
 
@@ -166,17 +177,16 @@ def test_a_sweep_axis_naming_an_unknown_key_is_refused_before_any_case_runs(tmp_
 
 def test_the_committed_holds_follow_from_the_committed_rows():
     from quadftc_pyomo.claims import ALPHA_TOL, RMS_TARGET_M
-    from quadftc_pyomo.sweeps.choices import current_hashes
+    from quadftc_pyomo.sweeps.choices import case_counts
     from quadftc_pyomo.sweeps.holds import read_rows, summarise
 
     folder = ROOT / "results" / "sweeps"
     if not (folder / "holds.json").exists():
         pytest.fail("results/sweeps/holds.json missing: run `make sweeps` and commit it")
-    h = current_hashes()
-    fam = read_rows(folder / "claims_family", h["claims_family"])
-    ch = read_rows(folder / "claims_choices", h["claims_choices"])
+    fam = read_rows(folder / "claims_family")
+    ch = read_rows(folder / "claims_choices")
     s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M)
-    s["missing"] = sum(len(v) for v in h.values()) - len(fam) - len(ch)
+    s["missing"] = sum(case_counts().values()) - len(fam) - len(ch)
     assert json.loads(json.dumps(s)) == json.loads((folder / "holds.json").read_text())
     assert s["missing"] == 0 and s["errors"] == 0
 

@@ -54,17 +54,12 @@ def base_scenario() -> dict:
     return scenario_to_dict(load_scenario(root / "scenarios" / "alpha_change.yaml"))
 
 
-def current_hashes(base: dict | None = None) -> dict[str, set[str]]:
-    """Hashes of the cases of both campaigns today, by campaign name.
-
-    A default added to the scenario schema changes every hash, so a store may
-    hold rows of an older expansion; only today's are read.
-    """
+def case_counts(base: dict | None = None) -> dict[str, int]:
+    """Number of cases of both campaigns today, by campaign name."""
     from ..campaign.cases import expand
 
     base = base or base_scenario()
-    return {c.name: {k.hash for k in expand(c)}
-            for c in (family_campaign(base), choices_campaign(base))}
+    return {c.name: len(expand(c)) for c in (family_campaign(base), choices_campaign(base))}
 
 
 def family_grid() -> list[Member]:

@@ -21,12 +21,19 @@ CLAIM_IDS = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8")
 HOLDS_FILE = "holds.json"
 
 
-def read_rows(folder: Path, hashes: set[str] | None = None) -> pd.DataFrame:
-    """One campaign's rows (today's ``hashes`` only, if given), with the family
-    member's a_lat, heading and vertical as columns."""
+def read_rows(folder: Path) -> pd.DataFrame:
+    """One campaign's rows, the last row of each case, with the family member's
+    a_lat, heading and vertical as columns.
+
+    A case is named by its axis labels (``case.*``), not by its hash: a default
+    added to the scenario schema changes every hash (and the next ``make
+    sweeps`` reruns every case, appending), so the newest row of a case is the
+    one read.
+    """
     df = pd.read_json(folder / "rows.jsonl", lines=True)
-    if hashes is not None:
-        df = df[df["hash"].isin(hashes)].reset_index(drop=True)
+    keys = [c for c in df.columns if c.startswith("case.")]
+    df = df.drop_duplicates(subset=keys, keep="last").sort_values("index")
+    df = df.reset_index(drop=True)
     members = [parse_label(x) for x in df["case.trajectory"]]
     df["a_lat"] = [m.a_lat for m in members]
     df["heading"] = [m.heading_deg for m in members]
@@ -112,14 +119,13 @@ def write_holds(folder: Path) -> dict:
     """Write ``holds.json``, ``holds.md`` and ``detection_delay.png`` into ``folder``."""
     from ..atomic import atomic_write_text
     from ..claims import ALPHA_TOL, RMS_TARGET_M
-    from .choices import current_hashes
+    from .choices import case_counts
     from .figure import delay_figure
     from .report import holds_markdown
 
-    hashes = current_hashes()
-    fam = read_rows(folder / "claims_family", hashes["claims_family"])
-    ch = read_rows(folder / "claims_choices", hashes["claims_choices"])
-    missing = sum(len(h) for h in hashes.values()) - len(fam) - len(ch)
+    fam = read_rows(folder / "claims_family")
+    ch = read_rows(folder / "claims_choices")
+    missing = sum(case_counts().values()) - len(fam) - len(ch)
     s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M)
     s["missing"] = missing
     atomic_write_text(folder / HOLDS_FILE, json.dumps(s, indent=1, sort_keys=True) + "\n")

@@ -31,7 +31,7 @@ def run_campaigns(out: Path, workers: int, parts: tuple[str, ...]) -> None:
         camp = build(base)
         t0 = time.perf_counter()
         res = run_campaign(camp, out / camp.name, workers=workers)
-        print_summary(res, sys.stdout)
+        print_summary(res, out / camp.name)
         print(f"{camp.name}: {time.perf_counter() - t0:.0f} s wall")
 
 

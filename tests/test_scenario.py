@@ -448,3 +448,12 @@ def test_rotor_model_lag_reaches_plant_and_controller():
     assert loop.plant.tau_m == 0.03
     assert loop.controller.rotors is not None and loop.controller.rotors.model.tau_m == 0.045
     assert loop.run().outcome.value == "completed"
+
+
+def test_fdi_rate_default_is_the_plant_step_d16():
+    # D16: the default FDI period is the plant step (1 kHz); docs/claims.md recommends 10 ms
+    # with noisy sensors, which a scenario sets with rates.fdi_hz: 100
+    sc = scenario_from_dict({"name": "x", "duration": 1.0})
+    assert sc.rates.fdi_hz == sc.rates.plant_hz == 1000.0
+    assert scenario_from_dict({"name": "x", "duration": 1.0,
+                               "rates": {"fdi_hz": 100}}).rates.dt_fdi == pytest.approx(0.01)

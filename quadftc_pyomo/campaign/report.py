@@ -191,7 +191,7 @@ def _timing(run, out: Path) -> list[str]:
     rows = run.rows
     path = out / "timing.json"
     last = json.loads(path.read_text()) if path.exists() else None
-    if last is None or run.n_run:
+    if last is None:  # written by every call that runs cases
         last = {"cases_run": run.n_run, "wall_s": run.wall_s, "load_average_at_end": run.load,
                 "cores": os.cpu_count(), "executor": "this call"}
     load = last["load_average_at_end"]

@@ -46,6 +46,7 @@ SolverPath = Literal["persistent", "rebuild", "sqp", "rti"]  # docs/nmpc.md, nmp
 TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemniscate"]
 FDIMode = Literal["paper", "observe", "oracle"]  # issue 10: the FTC, FDI off, the fault known
 InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
+CostReading = Literal["d4", "literal"]  # D4: two readings of the cost (19), (28)
 HOLD = "hold"
 """Fault value meaning: stuck at the rotor's actual speed at fault time."""
 
@@ -144,6 +145,8 @@ class NMPCSettings:
         _WEIGHT, source="Table 2", doc="diagonal of the torque-increment weight, by axis"))
     dt: float = field(default=0.01, metadata=derived(  # [s] prediction step Delta t of (18)
         lambda ctx: ctx["rates"].dt_attitude, "Delta t of (18) = 1 / rates.attitude_hz"))
+    cost_reading: CostReading = field(default="d4", metadata=derived(
+        lambda ctx: ctx.get("cost_reading", "d4"), "controller.cost_reading"))
 
     @property
     def n_axes(self) -> int:
@@ -276,6 +279,11 @@ class ControllerSettings:
 
     solver: SolverPath = field(default="persistent", metadata=key(
         Choice.of(SolverPath), source="docs/nmpc.md: solve paths (sqp, rti: issue 12)"))
+    cost_reading: CostReading = field(default="d4", metadata=key(
+        Choice.of(CostReading), source="docs/nmpc.md D4 (paper (19), (28) are ambiguous)",
+        doc="`d4`: state cost s = 1..N, increments from the torque applied before u(-1); "
+            "`literal`: (19) as printed, state cost s = 0..N-1, increments within the "
+            "horizon only (docs/nmpc.md, D4)"))
     healthy: NMPCSettings = field(default_factory=healthy_nmpc_defaults, metadata=key(
         Section(NMPCSettings, ctx={"axes": HEALTHY_AXES}), doc="NMPC (19)"))
     fault: NMPCSettings = field(default_factory=fault_nmpc_defaults, metadata=key(Section(

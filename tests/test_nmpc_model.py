@@ -163,6 +163,28 @@ def test_cost_reading_D4(healthy):
     assert pyo.value(m.cost) == pytest.approx(expected, rel=1e-12)
 
 
+def test_cost_reading_literal_is_19_as_printed():
+    # (19) as printed: sum_{s=0}^{N-1} state(s) + increments tau(s+1) - tau(s) in the horizon,
+    # no link to the torque applied before (u_prev plays no part)
+    from dataclasses import replace
+
+    st = replace(healthy_nmpc_defaults(), cost_reading="literal")
+    m = build_healthy_model(QuadParams(), st)
+    N = m.N
+    rng = np.random.default_rng(2)
+    eta, u, ref = rng.normal(size=(N + 1, 3)), rng.normal(size=(N, 3)), rng.normal(size=3)
+    for a in range(3):
+        m.eta_ref[a] = ref[a]
+        m.u_prev[a] = 1e3  # would dominate the cost if the first increment were kept
+        for s in range(N + 1):
+            m.eta[s, a].set_value(eta[s, a])
+        for s in range(N):
+            m.u[s, a].set_value(u[s, a])
+    Q, R = np.array(st.Q_eta), np.array(st.Q_dtau)
+    expected = np.sum(Q * (eta[:N] - ref) ** 2) + np.sum(R * np.diff(u, axis=0) ** 2)
+    assert pyo.value(m.cost) == pytest.approx(expected, rel=1e-12)
+
+
 def test_fault_cost_ignores_yaw(fault):
     m = fault
     for s in m.K:

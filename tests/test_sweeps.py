@@ -185,8 +185,10 @@ def test_the_committed_holds_follow_from_the_committed_rows():
         pytest.fail("results/sweeps/holds.json missing: run `make sweeps` and commit it")
     fam = read_rows(folder / "claims_family")
     ch = read_rows(folder / "claims_choices")
-    s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M)
-    s["missing"] = sum(case_counts().values()) - len(fam) - len(ch)
+    cost = read_rows(folder / "claims_cost")
+    s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M, cost)
+    s["missing"] = sum(case_counts().values()) - len(fam) - len(ch) - len(cost)
+    assert s["missing"] == 0
     assert json.loads(json.dumps(s)) == json.loads((folder / "holds.json").read_text())
     assert s["missing"] == 0 and s["errors"] == 0
 
@@ -203,3 +205,19 @@ def test_the_committed_roc_tables_follow_from_the_committed_flights(tmp_path):
     # the free flights resolve one alarm per minute: 3 min per cell
     free = tab[tab["minutes"].notna()]
     assert (free["minutes"] >= 2.99).all() and (free["per_min_ub95"].dropna() <= 1.01).all()
+
+
+def test_the_cost_campaign_sweeps_both_readings_of_d4():
+    from quadftc_pyomo.campaign.cases import expand
+    from quadftc_pyomo.sweeps.choices import A_LATS, COST_READINGS, base_scenario, cost_campaign
+
+    cases = expand(cost_campaign(base_scenario()))
+    assert len(cases) == len(A_LATS) * len(COST_READINGS) == 12
+    readings = {c.scenario["controller"]["cost_reading"] for c in cases}
+    assert readings == {"d4", "literal"}
+    # the reading reaches both NMPC models of each case's resolved scenario
+    from quadftc_pyomo.scenario import scenario_from_dict
+
+    for c in cases:
+        ctrl = scenario_from_dict(c.scenario).controller
+        assert ctrl.healthy.cost_reading == ctrl.fault.cost_reading == ctrl.cost_reading

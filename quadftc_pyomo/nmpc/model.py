@@ -163,19 +163,30 @@ def _declare_rotor_lag(m: pyo.ConcreteModel, dt: float, tau_m: float, cmd):
 
 
 def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings) -> None:
-    """Cost (19)/(28) in the reading D4 of docs/nmpc.md."""
+    """Cost (19)/(28) in the reading ``settings.cost_reading`` (D4 of docs/nmpc.md).
+
+    ``d4``: state term over s = 1..N, increments from u(-1), the torque applied
+    before. ``literal``: (19) as printed, state term over s = 0..N-1 (eta(N) not
+    weighted), increments tau(s+1) - tau(s) within the horizon only, no link to
+    the torque applied before; the printed last increment tau(N) - tau(N-1)
+    involves a torque no constraint or state uses, so it is 0 at the optimum and left out.
+    """
     Q = settings.Q_eta
     R = settings.Q_dtau
+    literal = settings.cost_reading == "literal"
+    N = len(m.Kin)
 
     def _cost(m):
+        states = range(0, N) if literal else range(1, N + 1)
         state = sum(
-            Q[c] * (m.eta[s, c] - m.eta_ref[c]) ** 2 for s in m.K if s >= 1 for c in m.C
-        )  # (19)/(28) state term, s = 1..N (D4)
+            Q[c] * (m.eta[s, c] - m.eta_ref[c]) ** 2 for s in states for c in m.C
+        )  # (19)/(28) state term, s = 1..N (D4) or 0..N-1 (as printed)
         inc = sum(
             R[c] * (m.u[s, c] - (m.u_prev[c] if s == 0 else m.u[s - 1, c])) ** 2
             for s in m.Kin
+            if not (literal and s == 0)
             for c in m.C
-        )  # (19)/(28) increment term, u(-1) = previous applied torque (D4)
+        )  # (19)/(28) increment term, u(-1) = previous applied torque (D4) or none (as printed)
         return state + inc
 
     m.cost = pyo.Objective(rule=_cost, sense=pyo.minimize)

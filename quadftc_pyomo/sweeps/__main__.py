@@ -16,16 +16,17 @@ from pathlib import Path
 from ..errors import UserError
 
 ROOT = Path(__file__).resolve().parent.parent.parent
-PARTS = ("family", "choices", "roc")
+PARTS = ("family", "choices", "cost", "roc")
 
 
 def run_campaigns(out: Path, workers: int, parts: tuple[str, ...]) -> None:
     """Run the family and choices campaigns (resumable) into ``out``/<name>."""
     from ..campaign.engine import print_summary, run_campaign
-    from .choices import base_scenario, choices_campaign, family_campaign
+    from .choices import base_scenario, choices_campaign, cost_campaign, family_campaign
 
     base = base_scenario()
-    for part, build in (("family", family_campaign), ("choices", choices_campaign)):
+    for part, build in (("family", family_campaign), ("choices", choices_campaign),
+                        ("cost", cost_campaign)):
         if part not in parts:
             continue
         camp = build(base)

@@ -9,9 +9,9 @@ fault events), run by ``make sweeps`` into ``results/sweeps/<name>/``:
   climbing) x beta x the Q_dtau scaling of D3 x the FDI rate -- the
   conditions under which each claim holds.
 
-The two cost readings of D4 are not a scenario key (the reading is built into
-every solve path of ``quadftc_pyomo/nmpc/``), so they are not swept here
-(docs/claims.md says so).
+* ``claims_cost``: the lateral acceleration at the fault (heading 0,
+  climbing) x the two readings of the cost of D4 (``controller.cost_reading``:
+  ``d4``, today's, and ``literal``, (19) as printed), the other choices today's.
 """
 
 from __future__ import annotations
@@ -40,7 +40,10 @@ sqrt(10) s (10 s) instead of s: three readings of "0.1" of Table 2, today's firs
 FDI_HZ = (1000.0, 100.0)
 """Delta_FDI = 1 ms (today's default, D16) and 10 ms (the paper's "two sampling periods")."""
 
-DEFAULTS = {"beta": 0.01, "q_dtau": "q0.1", "fdi_hz": 1000.0}
+COST_READINGS = ("d4", "literal")
+"""The two readings of the cost (19), (28) (docs/nmpc.md, D4); today's first."""
+
+DEFAULTS = {"beta": 0.01, "q_dtau": "q0.1", "fdi_hz": 1000.0, "cost_reading": "d4"}
 """Today's choices (scenarios/alpha_change.yaml)."""
 
 
@@ -59,7 +62,8 @@ def case_counts(base: dict | None = None) -> dict[str, int]:
     from ..campaign.cases import expand
 
     base = base or base_scenario()
-    return {c.name: len(expand(c)) for c in (family_campaign(base), choices_campaign(base))}
+    return {c.name: len(expand(c)) for c in (family_campaign(base), choices_campaign(base),
+                                              cost_campaign(base))}
 
 
 def family_grid() -> list[Member]:
@@ -90,6 +94,17 @@ def choices_campaign(base: dict, source: str = "sweeps: claims_choices"):
                  "fdi.beta": list(BETAS),
                  "variant": {k: _q_variant(q) for k, q in Q_DTAU.items()},
                  "rates.fdi_hz": list(FDI_HZ)}}, source)
+
+
+def cost_campaign(base: dict, source: str = "sweeps: claims_cost"):
+    """a_lat x the two cost readings of D4 (heading 0, climbing), today's other choices."""
+    fam = members(A_LATS, (0.0,), ("climb",))
+    return campaign_from_dict({
+        "name": "claims_cost", "base": base,
+        "description": "The two readings of the cost (19), (28) of D4 over the lateral "
+                       "acceleration at the fault.",
+        "axes": {"trajectory": trajectory_axis(fam),
+                 "controller.cost_reading": list(COST_READINGS)}}, source)
 
 
 # ------------------------------------------------------------------ claims per row

@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..family import parse_label
-from .choices import BETAS, DEFAULTS, FDI_HZ, Q_DTAU, row_claims
+from .choices import BETAS, COST_READINGS, DEFAULTS, FDI_HZ, Q_DTAU, row_claims
 
 CLAIM_IDS = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8")
 HOLDS_FILE = "holds.json"
@@ -107,12 +107,40 @@ def choices_summary(ch: pd.DataFrame) -> dict:
     return out
 
 
-def summarise(fam: pd.DataFrame, ch: pd.DataFrame, alpha_tol: float, rms_target: float) -> dict:
-    """Both summaries from the rows of the two campaigns."""
+def cost_summary(cost: pd.DataFrame) -> dict:
+    """Per claim, where it holds over the two cost readings of D4 on today's flight, and
+    over a_lat with each reading."""
+    out: dict = {"n": len(cost), "when": {}, "a_lat": {}}
+    today = cost[cost["a_lat"] == 0.0]
+    a_all = sorted(set(cost["a_lat"]))
+    for c in CLAIM_IDS:
+        holds = [bool(today.loc[today["case.controller.cost_reading"] == r, c].all())
+                 and bool((today["case.controller.cost_reading"] == r).any())
+                 for r in COST_READINGS]
+        ok = [r for r, h in zip(COST_READINGS, holds, strict=True) if h]
+        out["when"][c] = ("always" if len(ok) == len(COST_READINGS) else
+                          "never" if not ok else f"cost_reading {'/'.join(ok)}")
+        out["a_lat"][c] = {r: condition(a_all, [bool(cost.loc[(cost["a_lat"] == a) & (
+            cost["case.controller.cost_reading"] == r), c].all()) for a in a_all], "a_lat",
+            " m/s^2") for r in COST_READINGS}
+    return out
+
+
+def summarise(fam: pd.DataFrame, ch: pd.DataFrame, alpha_tol: float, rms_target: float,
+              cost: pd.DataFrame | None = None) -> dict:  # fmt: skip
+    """The summaries from the rows of the campaigns (``cost``: the D4 readings, optional)."""
     fam = with_claims(fam, alpha_tol, rms_target)
     ch = with_claims(ch, alpha_tol, rms_target)
-    return {"family": family_summary(fam), "choices": choices_summary(ch),
-            "errors": int((fam["outcome"] == "error").sum() + (ch["outcome"] == "error").sum())}
+    frames = [fam, ch]
+    out = {"family": family_summary(fam), "choices": choices_summary(ch)}
+    if cost is not None and len(cost):
+        cost = with_claims(cost, alpha_tol, rms_target)
+        frames.append(cost)
+        out["cost"] = cost_summary(cost)
+        for c, cond in out["cost"]["when"].items():
+            out["choices"]["when"][c]["cost_reading"] = cond
+    out["errors"] = int(sum((f["outcome"] == "error").sum() for f in frames))
+    return out
 
 
 def write_holds(folder: Path) -> dict:
@@ -125,8 +153,10 @@ def write_holds(folder: Path) -> dict:
 
     fam = read_rows(folder / "claims_family")
     ch = read_rows(folder / "claims_choices")
-    missing = sum(case_counts().values()) - len(fam) - len(ch)
-    s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M)
+    cost_dir = folder / "claims_cost"
+    cost = read_rows(cost_dir) if (cost_dir / "rows.jsonl").exists() else None
+    missing = sum(case_counts().values()) - len(fam) - len(ch) - (0 if cost is None else len(cost))
+    s = summarise(fam, ch, ALPHA_TOL, RMS_TARGET_M, cost)
     s["missing"] = missing
     atomic_write_text(folder / HOLDS_FILE, json.dumps(s, indent=1, sort_keys=True) + "\n")
     atomic_write_text(folder / "holds.md", holds_markdown(s))

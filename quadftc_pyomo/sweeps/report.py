@@ -26,7 +26,8 @@ def holds_when(s: dict, cid: str) -> str:
         return "always (family and choices grid)"
     heads = "; ".join(f"{cond} at heading {'/'.join(f'{h:g}' for h in hs)} deg"
                       for cond, hs in fam.items())
-    today = ", ".join(_named(k, when[k]) for k in ("beta", "Q_dtau", "fdi_hz") if k in when)
+    today = ", ".join(_named(k, when[k]) for k in ("beta", "Q_dtau", "fdi_hz", "cost_reading")
+                      if k in when)
     return (f"family: {heads}; heading 0 with today's choices: "
             f"{_named('a_lat', when.get('a_lat', '?'))}; today's flight, one choice changed: "
             f"{today}")
@@ -48,7 +49,8 @@ def holds_markdown(s: dict) -> str:
         f"descent; {fam['n']} flights at today's choices); rotor 4's held speed at 2.5 s "
         f"over the family: {fam['alpha1_min']:.4f} to {fam['alpha1_max']:.4f} "
         f"(constraint 0.66 +- {ALPHA_1_TOL}).",
-        f"Choices: a_lat (heading 0, climbing) x beta x Q_dtau x FDI rate, {ch['n']} cases.",
+        f"Choices: a_lat (heading 0, climbing) x beta x Q_dtau x FDI rate, {ch['n']} cases; "
+        f"a_lat x the two cost readings of D4, {s.get('cost', {}).get('n', 0)} cases.",
         f"Cases that crashed: {s['errors']}; cases without a row: {s.get('missing', 0)}.",
         "",
         "| claim | share of the family | share of the choices grid | holds when |",

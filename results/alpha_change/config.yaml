@@ -1,6 +1,6 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/alpha_change.yaml. Schema: docs/scenario.md
-schema_version: 4
+schema_version: 5
 name: alpha_change
 duration: 4.0
 description: 'Paper Sec. 4: rotor 4 stuck at its previous speed (alpha_1 = 0.66) from
@@ -25,6 +25,7 @@ trajectory:
   kind: paper
 controller:
   solver: persistent
+  cost_reading: d4
   healthy:
     horizon: 5
     Q_eta:

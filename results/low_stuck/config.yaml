@@ -1,6 +1,6 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/low_stuck.yaml. Schema: docs/scenario.md
-schema_version: 4
+schema_version: 5
 name: low_stuck
 duration: 4.0
 description: Rotor 1 stuck at alpha = 0.6 (below hover) from 2.0 s to the end at 4
@@ -25,6 +25,7 @@ trajectory:
   kind: paper
 controller:
   solver: persistent
+  cost_reading: d4
   healthy:
     horizon: 5
     Q_eta:

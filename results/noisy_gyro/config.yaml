@@ -1,6 +1,6 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/noisy_gyro.yaml. Schema: docs/scenario.md
-schema_version: 4
+schema_version: 5
 name: noisy_gyro
 duration: 4.0
 description: alpha_change with 2 mrad/s gyro noise and the FDI at 100 Hz.
@@ -24,6 +24,7 @@ trajectory:
   kind: paper
 controller:
   solver: persistent
+  cost_reading: d4
   healthy:
     horizon: 5
     Q_eta:

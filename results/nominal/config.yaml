@@ -1,6 +1,6 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/nominal.yaml. Schema: docs/scenario.md
-schema_version: 4
+schema_version: 5
 name: nominal
 duration: 4.0
 description: No fault; the paper's trajectory flown with the healthy NMPC (19) for
@@ -25,6 +25,7 @@ trajectory:
   kind: paper
 controller:
   solver: persistent
+  cost_reading: d4
   healthy:
     horizon: 5
     Q_eta:

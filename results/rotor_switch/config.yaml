@@ -1,6 +1,6 @@
 # Resolved scenario (all defaults filled in), written by quadftc_pyomo 0.1.0
 # from scenarios/rotor_switch.yaml. Schema: docs/scenario.md
-schema_version: 4
+schema_version: 5
 name: rotor_switch
 duration: 4.5
 description: Rotor 2 stuck at 0.70 from 2.0 s, then rotor 4 stuck at 0.66 from 3.0
@@ -25,6 +25,7 @@ trajectory:
   kind: paper
 controller:
   solver: persistent
+  cost_reading: d4
   healthy:
     horizon: 5
     Q_eta:

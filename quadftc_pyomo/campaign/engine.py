@@ -80,7 +80,7 @@ def _progress(total: int, show: bool):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="case", desc="campaign", dynamic_ncols=True)
+    return tqdm(total=total, unit="case", desc="campaign")
 
 
 def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | None = None,

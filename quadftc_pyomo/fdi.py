@@ -123,9 +123,10 @@ def observe_torque(
         Observed torques (tau_phi_p, tau_theta_p, tau_psi_p) [N m].
     """
     Jw = J @ omega
-    wx, wy, wz = omega
-    gyro = np.array([wy * Jw[2] - wz * Jw[1], wz * Jw[0] - wx * Jw[2], wx * Jw[1] - wy * Jw[0]])
-    return J @ (omega - omega_prev) / dt_fdi + gyro  # (32): omega x J omega written out
+    wx, wy, wz = omega.tolist()
+    jx, jy, jz = Jw.tolist()
+    gyro = np.array((wy * jz - wz * jy, wz * jx - wx * jz, wx * jy - wy * jx))  # omega x J omega
+    return J @ (omega - omega_prev) / dt_fdi + gyro  # (32)
 
 
 def normalisation(params: QuadParams) -> np.ndarray:
@@ -151,7 +152,7 @@ def residual(tau_p_norm: np.ndarray, tau_d_norm: np.ndarray) -> np.ndarray:
 
 def detect(d: np.ndarray, gamma: float) -> tuple[float, bool]:
     """Detection test (41): ``(||d||, ||d|| > gamma)``, gamma from :func:`threshold` (42)."""
-    norm_d = float(np.linalg.norm(d))
+    norm_d = math.sqrt(float(d.dot(d)))  # ||d||, as numpy.linalg.norm computes it
     return norm_d, norm_d > gamma  # (41)
 
 
@@ -369,7 +370,10 @@ class FDI:
 
 
 def _vec(x: np.ndarray, n: int, name: str) -> np.ndarray:
-    v = np.array(x, dtype=float).reshape(-1)
+    if isinstance(x, np.ndarray) and x.shape == (n,) and x.dtype == np.float64:
+        v = x.copy()  # the loop's case: skip the conversion
+    else:
+        v = np.array(x, dtype=float).reshape(-1)
     if v.shape != (n,) or not np.isfinite(v).all():
         raise ValueError(f"{name} must be {n} finite numbers, got {x!r}")
     return v

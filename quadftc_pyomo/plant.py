@@ -62,16 +62,18 @@ def rotor_speeds(
     here, so sat() maps every reference into [0, Omega_max]. The stuck speed is
     applied as given, not clipped (``Plant.apply_fault`` keeps it in range).
     """
-    out = np.clip(np.asarray(ref, dtype=float), 0.0, Omega_max)  # (7)-(8)
-    if out.shape != (4,):
-        raise ValueError(f"expected 4 rotor speed references, got shape {out.shape}")
-    if not np.all(np.isfinite(out)):
+    arr = np.asarray(ref, dtype=float)
+    if arr.shape != (4,):
+        raise ValueError(f"expected 4 rotor speed references, got shape {arr.shape}")
+    vals = arr.tolist()  # four floats: plain arithmetic beats numpy calls at this size
+    if not all(math.isfinite(v) for v in vals):
         raise ValueError(f"rotor speed references must be finite, got {ref!r}")
+    out = [min(max(v, 0.0), Omega_max) for v in vals]  # (7)-(8), as numpy.clip
     if stuck_rotor is not None:
         if stuck_speed is None:
             raise ValueError("stuck_speed is required when stuck_rotor is given")
-        out[stuck_rotor - 1] = stuck_speed  # (7), (10) stuck regardless of its reference
-    return out
+        out[stuck_rotor - 1] = float(stuck_speed)  # (7), (10) stuck regardless of its reference
+    return np.array(out)
 
 
 # ------------------------------------------------------------ rigid body

@@ -244,7 +244,7 @@ def _simulate(sc: Scenario, solver, duration, progress: bool) -> SimulationResul
             bar.close()
 
 
-def _report(result: SimulationResult) -> None:
+def report(result: SimulationResult) -> None:
     """The run's one-screen report on stdout, warnings on stderr."""
     s = result.summary
     print(f"{s['scenario']}: {s['outcome']} at t = {s['t_end_s']:.2f} s; "
@@ -280,7 +280,7 @@ def run_cli(args) -> int:
     result = run(sc, out, solver=args.solver, duration=args.duration,
                  figures=not args.no_figures, progress=show,
                  force=bool(getattr(args, "force", False)))  # fmt: skip
-    _report(result)
+    report(result)
     if result.outcome is not Outcome.COMPLETED:
         why = f" ({result.detail})" if result.detail else ""
         kind = "interrupted" if result.outcome is Outcome.INTERRUPTED else "error"

@@ -28,8 +28,8 @@ from .atomic import atomic_write_text
 from .config import MAX_DURATION, Scenario
 from .schema import Also, Checker, Integer, Key, Section, int_text, yaml12
 
-__all__ = ["load_scenario", "scenario_from_dict", "scenario_to_dict", "dump_scenario",
-           "check_run_cost", "MAX_DURATION", "SCHEMA_VERSION"]
+__all__ = ["load_scenario", "read_document", "scenario_from_dict", "scenario_to_dict",
+           "dump_scenario", "check_run_cost", "MAX_DURATION", "SCHEMA_VERSION"]
 
 SCHEMA_VERSION = 5
 """Version of the keys of a scenario file / ``config.yaml``; bumped when they change
@@ -224,17 +224,29 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     """
     file = os.fspath(path)
     c = Checker(file)
+    data = read_document(file, c)
+    if data is None:
+        c.fail("", "file is empty; a scenario needs at least 'name' and 'duration'")
+    return scenario_from_dict(data, source=file)
+
+
+def read_document(path: str | os.PathLike, checker: Any = None) -> Any:
+    """The YAML document of a file read by the scenario files' rules: a regular file of at
+    most :data:`MAX_FILE_BYTES`, UTF-8, YAML 1.2 core, nested at most 32 deep.
+
+    ``checker`` (default a :class:`~quadftc_pyomo.schema.Checker` of ``path``) raises the
+    one-line error that names the file; campaign files pass their own.
+    """
+    file = os.fspath(path)
+    c = Checker(file) if checker is None else checker
     try:
         text = _read_bytes(c, file).decode("utf-8")
     except UnicodeDecodeError as exc:
         c.fail("", f"not UTF-8 text ({exc.reason} at byte {exc.start})")
     try:
-        data: Any = yaml12.load(text)
+        return yaml12.load(text)
     except yaml.YAMLError as exc:
         c.fail("", _yaml_problem(exc))
-    if data is None:
-        c.fail("", "file is empty; a scenario needs at least 'name' and 'duration'")
-    return scenario_from_dict(data, source=file)
 
 
 def _display_path(source: str) -> str:

@@ -56,7 +56,7 @@ def _workers(n: int | None) -> int | None:
 
 def rerun(campaign: Campaign, prefix: str, out: str | None) -> int:
     """Run the case whose hash starts with ``prefix`` into the run folder ``out``."""
-    from ..runner import _report, run
+    from ..runner import report, run
     from ..scenario import scenario_from_dict
     from .cases import expand
 
@@ -71,7 +71,7 @@ def rerun(campaign: Campaign, prefix: str, out: str | None) -> int:
     case = hits[0]
     sc = scenario_from_dict(case.scenario, source=f"{campaign.source}: {case.describe()}")
     result = run(sc, out, progress=sys.stderr.isatty())
-    _report(result)
+    report(result)
     if result.outcome is Outcome.INTERRUPTED:
         return STOP_CODES.get(result.stop_signal, 130)
     return EXIT_CODES[result.outcome]

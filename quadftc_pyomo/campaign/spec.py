@@ -199,20 +199,9 @@ def _zips(c: Fail, raw: Any, axes: tuple[Axis, ...]) -> tuple[tuple[str, ...], .
 def _read(path: str) -> Any:
     """The YAML document of ``path``, read as a scenario file is (bounded size and depth,
     YAML 1.2 core, regular files only), or a one-line error."""
-    import yaml
+    from ..scenario import read_document
 
-    from ..scenario import _read_bytes, _yaml_problem  # the scenario file's reading rules
-    from ..schema import yaml12
-
-    c = Fail(path)
-    try:
-        text = _read_bytes(c, path).decode("utf-8")
-    except UnicodeDecodeError as exc:
-        c.fail("", f"not UTF-8 text ({exc.reason} at byte {exc.start})")
-    try:
-        return yaml12.load(text)
-    except yaml.YAMLError as exc:
-        c.fail("", _yaml_problem(exc))
+    return read_document(path, Fail(path))
 
 
 def _base(c: Fail, file: str, raw: Any) -> dict:

@@ -19,7 +19,7 @@ import pandas as pd
 from .claims import ALPHA_TOL
 from .config import Scenario
 from .paper import ALPHA, ATTITUDE_PERIOD_S, FAULT_TIMES_S, STUCK_ROTOR
-from .simulation import simulate
+from .simulation import raise_if_interrupted, simulate
 
 GYRO_STD = (0.0, 1e-4, 1e-3, 5e-3)  # [rad/s] per sample
 FDI_HZ = (1000.0, 1.0 / ATTITUDE_PERIOD_S)  # Delta_FDI = 1 ms (the plant step), 10 ms (control)
@@ -32,7 +32,7 @@ def study_row(sc: Scenario, gyro_std: float, fdi_hz: float) -> dict:
     """One run of ``sc`` with the given noise and FDI rate, summarised."""
     run = replace(sc, noise=replace(sc.noise, gyro_std=gyro_std),
                   rates=replace(sc.rates, fdi_hz=fdi_hz))
-    s = simulate(run).summary
+    s = raise_if_interrupted(simulate(run)).summary
     faults = s["faults"]
 
     def get(k: int, key: str):

@@ -29,7 +29,8 @@ import pandas as pd
 
 from .config import Scenario
 from .scenario import load_scenario
-from .simulation import ClosedLoop, SimulationResult
+from .simulation import ClosedLoop, SimulationResult, raise_if_interrupted
+from .stops import exits_on_stop
 
 TAUS_MS = (0, 2, 5, 10, 20, 30, 50, 72, 100)
 """Plant motor time constants of the sweep [ms] (72 ms: a widely used Crazyflie set)."""
@@ -122,7 +123,8 @@ def passes(row: dict, faulty: bool) -> bool:
 
 def run_case(case: Case, scenarios: Path = Path("scenarios")) -> dict:
     """Fly one case; its row of results/real_motors.csv."""
-    res = ClosedLoop(scenario_for(load_scenario(scenarios / f"{case.flight}.yaml"), case)).run()
+    loop = ClosedLoop(scenario_for(load_scenario(scenarios / f"{case.flight}.yaml"), case))
+    res = raise_if_interrupted(loop.run())
     row = {"flight": case.flight, "tau_ms": case.tau_ms, "scheme": case.scheme,
            "assumed_ms": case.assumed_ms, **metrics(res)}  # fmt: skip
     row["pass"] = passes(row, bool(res.fault_truth))
@@ -212,6 +214,7 @@ def markdown(df: pd.DataFrame, surv: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+@exits_on_stop
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("results"))

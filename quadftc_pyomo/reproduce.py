@@ -21,6 +21,7 @@ from pathlib import Path
 
 from .claims import claims_csv, claims_markdown, paper_claims
 from .errors import UserError
+from .stops import exits_on_stop
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -60,8 +61,12 @@ def run_all(scen: Path, out: Path, rebuild: bool = True):
         scenario files and the D14 runs, by name, and :func:`log_checks` of
         alpha_change and the other scenario files, by name.
     """
-    from .runner import run
+    from .runner import run as run_one
     from .scenario import load_scenario
+    from .simulation import raise_if_interrupted
+
+    def run(*args, **kwargs):  # Ctrl-C ends the whole of make reproduce, not one run
+        return raise_if_interrupted(run_one(*args, **kwargs))
 
     main_res = run(scen / "alpha_change.yaml", out / "alpha_change", solver="persistent")
     checks = {"alpha_change": log_checks(main_res)}
@@ -88,6 +93,7 @@ def run_all(scen: Path, out: Path, rebuild: bool = True):
     return main_res.summary, rebuilt, others, improved, checks
 
 
+@exits_on_stop
 def main(argv: list[str] | None = None) -> int:
     """``make reproduce``: every run, the noise study, claims.{csv,md}, docs/equations.md."""
     import json

@@ -40,8 +40,8 @@ from .trajectory import make_trajectory
 
 log = logging.getLogger(__name__)
 
-__all__ = ["ClosedLoop", "SimulationResult", "simulate", "Outcome", "LOG_COLUMNS",
-           "FDI_COLUMNS", "MAX_TILT", "MAX_POS_ERROR"]  # fmt: skip
+__all__ = ["ClosedLoop", "SimulationResult", "simulate", "raise_if_interrupted", "Outcome",
+           "LOG_COLUMNS", "FDI_COLUMNS", "MAX_TILT", "MAX_POS_ERROR"]  # fmt: skip
 
 
 @dataclass
@@ -171,10 +171,11 @@ class ClosedLoop:
                 outcome = Outcome.ERROR
                 extra = {"detail": f"{type(exc).__name__}: {exc}",
                          "error_traceback": traceback.format_exc()}  # fmt: skip
-        res = self.result(outcome, time.perf_counter() - wall0, **extra)
-        if outcome is Outcome.COMPLETED:
-            res.outcome, res.detail = grade(res.log["nmpc_fallback"].to_numpy(bool),
-                                            res.fdi_log["norm_d"].to_numpy(float))
+            # still guarded: a signal now is noted, and honoured when the guard is left
+            res = self.result(outcome, time.perf_counter() - wall0, **extra)
+            if outcome is Outcome.COMPLETED:
+                res.outcome, res.detail = grade(res.log["nmpc_fallback"].to_numpy(bool),
+                                                res.fdi_log["norm_d"].to_numpy(float))
         return res
 
     def step(self, n: int) -> Outcome | None:
@@ -259,6 +260,18 @@ def _truth(ev: FaultEvent, stuck: float, params: QuadParams) -> dict:
         "hold": ev.alpha == HOLD,
         "alpha_true": stuck / params.Omega_max,
     }
+
+
+def raise_if_interrupted(result: SimulationResult) -> SimulationResult:
+    """For commands that make many runs: an interrupted run stops the command too.
+
+    A run stopped by SIGINT or SIGTERM returns its partial result (marked
+    ``interrupted``) so that ``run`` can write it; a driver of many runs calls this
+    after each one, so that Ctrl-C ends the whole study instead of one run of it.
+    """
+    if result.outcome is Outcome.INTERRUPTED:
+        raise StopRequested(result.stop_signal or 2)
+    return result
 
 
 def simulate(

@@ -19,6 +19,7 @@ break a write half way.
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 
@@ -33,16 +34,40 @@ class StopRequested(BaseException):  # noqa: N818 -- like KeyboardInterrupt, not
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
-        self.signum = signum
+        self.signum = int(signum)
+
+    def __reduce__(self):  # picklable: a worker process's stop reaches its parent
+        return (StopRequested, (self.signum,))
+
+
+def exits_on_stop(main):
+    """Decorate the ``main`` of a command that makes many runs: a stop signal (or Ctrl-C)
+    ends it with one line and exit code 130 (SIGINT) or 143 (SIGTERM), no traceback."""
+    import functools
+    import sys
+
+    @functools.wraps(main)
+    def wrapper(*args, **kwargs):
+        try:
+            return main(*args, **kwargs)
+        except (StopRequested, KeyboardInterrupt) as exc:
+            signum = getattr(exc, "signum", signal.SIGINT)
+            print(f"interrupted by {signal.Signals(signum).name}; finished runs are kept",
+                  file=sys.stderr)
+            return EXIT_CODES.get(signum, 130)
+
+    return wrapper
 
 
 _pending: list[int] = []  # signals received in the current guard, in order
 _armed = [False]  # raise on the first signal (set while a run steps)
+_acted = [False]  # a StopRequested was raised for the signals received
 
 
 def _handler(signum, frame) -> None:
     _pending.append(signum)
     if _armed[0] and len(_pending) == 1:  # only the first: the run is already stopping
+        _acted[0] = True
         raise StopRequested(signum)
 
 
@@ -54,6 +79,7 @@ def requested() -> int | None:
 def check() -> None:
     """Raise :class:`StopRequested` if a stop signal has arrived (call after each solve)."""
     if _pending and _armed[0]:
+        _acted[0] = True
         raise StopRequested(_pending[0])
 
 
@@ -84,7 +110,7 @@ class StopGuard:
         cls = StopGuard
         if cls._depth == 0:
             _pending.clear()
-            _armed[0] = False
+            _armed[0] = _acted[0] = False
             if threading.current_thread() is threading.main_thread():
                 cls._saved = {sig: signal.signal(sig, _handler) for sig in SIGNALS}
         cls._depth += 1
@@ -96,9 +122,12 @@ class StopGuard:
         if cls._depth == 0:
             for sig, old in cls._saved.items():
                 signal.signal(sig, old)
+            unacted = _pending[0] if _pending and not _acted[0] else None
             cls._saved = {}
-            _armed[0] = False
+            _armed[0] = _acted[0] = False
             _pending.clear()
+            if unacted is not None:  # came after the run, while its results were made:
+                os.kill(os.getpid(), unacted)  # honour it now, with the caller's handler
 
     @property
     def signum(self) -> int | None:

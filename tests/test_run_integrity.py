@@ -369,3 +369,36 @@ def test_duration_override_shorter_than_a_control_step_is_refused(tmp_path):
         "error: --duration 0.001: must be at least one attitude period (1 / attitude_hz = "
         "0.01 s), or no control step is run; got 0.001"]
     assert not (tmp_path / "o").exists()
+
+
+def test_a_signal_after_the_run_is_honoured_when_the_guard_is_left():
+    # not armed (the run is over, its results are being made): noted, then re-delivered
+    with pytest.raises(KeyboardInterrupt):
+        with stops.StopGuard():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs: it only notes the signal
+            assert stops.requested() == signal.SIGINT
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_drivers_of_many_runs_stop_on_an_interrupted_run(monkeypatch, capsys):
+    import pickle
+
+    from quadftc_pyomo import reproduce
+    from quadftc_pyomo.simulation import raise_if_interrupted
+
+    def stop(frac):
+        raise KeyboardInterrupt
+
+    res = simulate(load_scenario(NOMINAL), duration=0.1, progress=stop)
+    with pytest.raises(stops.StopRequested) as info:
+        raise_if_interrupted(res)
+    assert pickle.loads(pickle.dumps(info.value)).signum == signal.SIGINT  # crosses processes
+    assert raise_if_interrupted(simulate(load_scenario(NOMINAL), duration=0.05)) is not None
+
+    def interrupted_run_all(*args, **kwargs):
+        raise stops.StopRequested(signal.SIGTERM)
+
+    monkeypatch.setattr(reproduce, "run_all", interrupted_run_all)
+    assert reproduce.main(["--out", "unused"]) == 143
+    assert "interrupted by SIGTERM" in capsys.readouterr().err

@@ -27,7 +27,7 @@ def loop_split(scenario_path: str, rounds: int = 3, duration: float | None = Non
                ) -> pd.DataFrame:  # fmt: skip
     """One row per (round, path): wall time per block [s], NMPC time, time outside it."""
     from ..scenario import load_scenario
-    from ..simulation import simulate
+    from ..simulation import raise_if_interrupted, simulate
 
     sc = load_scenario(scenario_path)
     for path in LOOP_PATHS:  # untimed: build and cache every model of every path
@@ -36,8 +36,8 @@ def loop_split(scenario_path: str, rounds: int = 3, duration: float | None = Non
     for r in range(rounds):
         for k in range(len(LOOP_PATHS)):
             path = LOOP_PATHS[(r + k) % len(LOOP_PATHS)]
-            res = simulate(replace(sc, controller=replace(sc.controller, solver=path)),
-                           duration=duration)  # fmt: skip
+            res = raise_if_interrupted(simulate(
+                replace(sc, controller=replace(sc.controller, solver=path)), duration=duration))
             split = res.time_split
             inside = split["attitude"]
             rows.append({"round": r, "path": path, "wall_s": res.wall_s,

@@ -58,11 +58,11 @@ class ClosedLoopRun:
 def closed_loop_problems(scenario_path: str, params: QuadParams) -> ClosedLoopRun:
     """Run the scenario once (persistent path); its log and problem sequences."""
     from ..scenario import load_scenario
-    from ..simulation import Outcome, simulate
+    from ..simulation import Outcome, raise_if_interrupted, simulate
 
     sc = load_scenario(scenario_path)
     sc = replace(sc, controller=replace(sc.controller, solver="persistent"))
-    res = simulate(sc, params=params)
+    res = raise_if_interrupted(simulate(sc, params=params))
     if res.outcome is not Outcome.COMPLETED:
         raise UserError(f"closed-loop run of {scenario_path} did not complete: "
                         f"{res.outcome.message}")  # fmt: skip

@@ -125,7 +125,9 @@ class LocalPool:
             if w.proc.sentinel in ready or not w.proc.is_alive():
                 w.proc.join(1.0)
                 self._replace(w)
-                on_row(case_id, failed(_died(w.dead)))
+                # a stop signal is not a failure of the case: no row, a re-run redoes it
+                stopped = w.dead.exitcode in (-signal.SIGTERM, -signal.SIGINT)
+                on_row(case_id, None if stopped else failed(_died(w.dead)))
             return
         if self.timeout_s is not None and time.monotonic() - started > self.timeout_s:
             w.proc.kill()

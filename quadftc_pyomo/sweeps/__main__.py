@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from ..errors import UserError
+from ..stops import exits_on_stop
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 PARTS = ("family", "choices", "cost", "roc")
@@ -36,6 +37,7 @@ def run_campaigns(out: Path, workers: int, parts: tuple[str, ...]) -> None:
         print(f"{camp.name}: {time.perf_counter() - t0:.0f} s wall")
 
 
+@exits_on_stop
 def main(argv: list[str] | None = None) -> int:
     """Run the selected parts (default all), then write the tables and figures."""
     from .holds import write_holds

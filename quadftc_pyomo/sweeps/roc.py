@@ -123,9 +123,9 @@ def first_detection(t, norm, rotor, gamma, t_fault) -> tuple[float | None, int]:
 def free_rows(args) -> list[dict]:
     """One fault-free flight: alarm counts for every beta and filter."""
     base, level, fdi_hz, seed = args
-    from ..simulation import simulate
+    from ..simulation import raise_if_interrupted, simulate
 
-    res = simulate(free_scenario(base, level, fdi_hz, seed))
+    res = raise_if_interrupted(simulate(free_scenario(base, level, fdi_hz, seed)))
     minutes = (float(res.fdi_log["t"].iloc[-1]) - float(res.fdi_log["t"].iloc[0])) / 60.0
     rows = []
     for fname, fs in FILTERS.items():
@@ -142,14 +142,14 @@ def faulty_rows(args) -> list[dict]:
     base, member, level, fdi_hz, seed = args
     from ..config import FaultEvent, TrajectorySettings
     from ..family import parse_label
-    from ..simulation import simulate
+    from ..simulation import raise_if_interrupted, simulate
 
     tr = parse_label(member).trajectory()
     sc = replace(base, name="roc_fault", duration=2.5 + WINDOW_S + 0.01,
                  trajectory=TrajectorySettings(kind=tr["kind"], params=tr["params"]),
                  faults=(FaultEvent(t=2.5, rotor=STUCK_ROTOR, alpha="hold"),),
                  fdi=replace(base.fdi, mode="observe"), rates=replace(base.rates, fdi_hz=fdi_hz))
-    res = simulate(noisy(sc, level, seed))
+    res = raise_if_interrupted(simulate(noisy(sc, level, seed)))
     rows = []
     for fname, fs in FILTERS.items():
         t, norm, rotor = decisions(res.fdi_log, res.params, fs, fdi_hz)

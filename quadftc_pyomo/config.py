@@ -56,7 +56,8 @@ POSITION_AXES = ("x", "y", "z")
 MAX_DURATION = 600.0  # [s] longest run accepted: flights of minutes (docs/scenario.md, Bounds)
 
 # Sanity bounds inside each key's domain, each far beyond any use here (docs/scenario.md, Bounds)
-RATE_BOUND = Bound(1e-3, 1e6, "sanity bound: 1 us steps; a run's cost is bounded too")
+RATE_BOUND = Bound(1e-3, 1e6, "sanity bound: from one step per 1000 s to 1 us steps; "
+                   "a run's cost is bounded too")
 WEIGHT_BOUND = Bound(None, 1e6, "sanity bound: weights act on scaled variables of order 1")
 GAIN_BOUND = Bound(None, 1e6, "sanity bound: poles of 1000 rad/s and beyond")
 NOISE_BOUND = Bound(None, 10.0, "sanity bound: 570 deg/s per sample")
@@ -491,3 +492,13 @@ class Scenario:
     noise: NoiseSettings = field(default_factory=NoiseSettings, metadata=key(
         Section(NoiseSettings), doc="measurement model"))
     source: str = field(default="", compare=False)  # file it was read from, for messages
+
+    def __post_init__(self) -> None:
+        # values derived from other keys (NMPC dt, cost reading) follow them under
+        # dataclasses.replace too, not only when the scenario is loaded from a file
+        ctrl, dt = self.controller, self.rates.dt_attitude
+        fixed = {name: dataclasses.replace(s, dt=dt, cost_reading=ctrl.cost_reading)
+                 for name in ("healthy", "fault") for s in (getattr(ctrl, name),)
+                 if s.dt != dt or s.cost_reading != ctrl.cost_reading}
+        if fixed:
+            object.__setattr__(self, "controller", dataclasses.replace(ctrl, **fixed))

@@ -75,6 +75,10 @@ def check_rotor_model(sc: Scenario) -> tuple[str, str] | None:
     a horizon (before the run, issue 14)."""
     ctrl = sc.controller
     if ctrl.rotor_model != "lag":
+        if ctrl.tau_m != "vehicle":
+            return "controller.tau_m", ("is the time constant the controller assumes with "
+                                        "rotor_model: lag; with rotor_model: instant leave it "
+                                        f"out (or set rotor_model: lag); got {ctrl.tau_m:g}")
         return None
     if not ctrl.assumed_tau_m(sc.vehicle) > 0.0:
         return "controller.tau_m", ("rotor_model: lag needs a positive motor time constant: "

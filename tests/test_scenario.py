@@ -426,6 +426,7 @@ def test_loop_flies_the_scenarios_vehicle_and_fdi_mode(tmp_path):
     ({"rotor_model": "lagg"}, {}, "controller.rotor_model", "must be one of instant, lag"),
     ({"tau_m": 0.9}, {}, "controller.tau_m", "or 'vehicle'"),
     ({}, {"tau_m": -0.01}, "vehicle.tau_m", "[0, 0.5] s"),
+    ({"tau_m": 0.02}, {}, "controller.tau_m", "with rotor_model: instant leave it out"),
     ({}, {"tau_m": ".nan"}, "vehicle.tau_m", "[0, 0.5] s"),
 ])
 def test_rotor_model_keys_are_refused_before_the_run(controller, vehicle, key, fragment):
@@ -457,3 +458,16 @@ def test_fdi_rate_default_is_the_plant_step_d16():
     assert sc.rates.fdi_hz == sc.rates.plant_hz == 1000.0
     assert scenario_from_dict({"name": "x", "duration": 1.0,
                                "rates": {"fdi_hz": 100}}).rates.dt_fdi == pytest.approx(0.01)
+
+
+def test_derived_nmpc_values_follow_their_keys_under_replace():
+    # the NMPC's dt and cost reading are derived from rates.attitude_hz and
+    # controller.cost_reading; dataclasses.replace (the README's way to edit) keeps them in step
+    from dataclasses import replace
+
+    sc = scenario_from_dict({"name": "x", "duration": 1.0})
+    lit = replace(sc, controller=replace(sc.controller, cost_reading="literal"))
+    assert lit.controller.healthy.cost_reading == lit.controller.fault.cost_reading == "literal"
+    slow = replace(sc, rates=replace(sc.rates, attitude_hz=50.0))
+    assert slow.controller.healthy.dt == slow.controller.fault.dt == 0.02
+    assert scenario_from_dict(scenario_to_dict(lit)) == lit

@@ -52,7 +52,7 @@ def atomic_write_json(path: str | os.PathLike, data: dict) -> Path:
     Strict: a NaN or infinity raises ``ValueError`` instead of writing a file
     that strict parsers refuse; pass the data through :func:`finite_json` first.
     """
-    text = json.dumps(data, indent=2, default=_json_default, allow_nan=False)
+    text = json.dumps(data, indent=2, default=json_default, allow_nan=False)
     return atomic_write_text(path, text + "\n")
 
 
@@ -87,7 +87,7 @@ def atomic_savefig(fig, path: str | os.PathLike, **kwargs) -> Path:
     return path
 
 
-def _json_default(obj):
+def json_default(obj):
     import numpy as np
 
     if isinstance(obj, np.integer):

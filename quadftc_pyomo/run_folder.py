@@ -119,17 +119,8 @@ class RunFolder:
 
     @staticmethod
     def _lock(path: Path) -> int:
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as exc:
-            raise OutputError(f"cannot write in {path.parent}: {_why(exc)}") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            raise OutputError(f"another run is writing {path.parent / path.name[1:-5]} "
-                              f"(lock {path}); wait for it or choose another --out") from None
-        return fd
+        return lock_file(path, f"another run is writing {path.parent / path.name[1:-5]} "
+                               f"(lock {path}); wait for it or choose another --out")
 
     def _make_staging(self, parent: Path) -> Path:
         staging = parent / f".{self.out.name}.staging-{os.getpid()}"
@@ -156,6 +147,9 @@ class RunFolder:
             if dest.exists() and not is_run_folder(dest):
                 raise OutputError(f"{dest} exists and is not a run of quadftc_pyomo; the "
                                   f"partial results stay in {self.staging}")  # fmt: skip
+        if dest.exists() and any(dest.iterdir()) and not is_run_folder(dest):
+            raise OutputError(f"{dest} was filled by something else during the run; it is left "
+                              f"as it is and the results stay in {self.staging}")
         old = None
         if dest.exists():
             old = dest.with_name(f".{dest.name}.old-{os.getpid()}")
@@ -174,6 +168,24 @@ class RunFolder:
     def discard(self) -> None:
         """Remove the staging folder (nothing was simulated)."""
         shutil.rmtree(self.staging, ignore_errors=True)
+
+
+def lock_file(path: Path, busy: str, error: type[Exception] = OutputError) -> int:
+    """Open ``path`` and hold an exclusive ``flock`` on it; the file descriptor.
+
+    Raises ``error`` naming the folder if it cannot be written, or with ``busy`` if
+    another process holds the lock (it is not waited for: the second run fails at once).
+    """
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise error(f"cannot write in {path.parent}: {_why(exc)}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise error(busy) from None
+    return fd
 
 
 def is_disk_full(exc: OSError) -> bool:

@@ -220,3 +220,11 @@ def test_classes_and_disagreements_with_their_causes(monkeypatch):
     assert dis.loc[(2, 0.6), "cause"].startswith("saturated but within the bounds")
     assert len(dis) == 4  # the harmless cases are not misses
     assert not (dis["cause"] == "unknown").any()
+
+
+def test_timeout_with_a_scheduler_is_refused_not_ignored():
+    from quadftc_pyomo.campaign.engine import _executor
+    from quadftc_pyomo.errors import UserError
+
+    with pytest.raises(UserError, match="timeout_s applies to the local pool only"):
+        _executor(2, "tcp://127.0.0.1:1", 5.0)

@@ -402,3 +402,23 @@ def test_drivers_of_many_runs_stop_on_an_interrupted_run(monkeypatch, capsys):
     monkeypatch.setattr(reproduce, "run_all", interrupted_run_all)
     assert reproduce.main(["--out", "unused"]) == 143
     assert "interrupted by SIGTERM" in capsys.readouterr().err
+
+
+def test_a_folder_filled_by_something_else_during_the_run_is_not_deleted(tmp_path, monkeypatch):
+    import quadftc_pyomo.runner as runner_mod
+
+    out = tmp_path / "out"
+    real = runner_mod.simulate
+
+    def meanwhile(*args, **kwargs):
+        res = real(*args, **kwargs)
+        out.mkdir()
+        (out / "notes.txt").write_text("written by hand during the run")
+        return res
+
+    monkeypatch.setattr(runner_mod, "simulate", meanwhile)
+    with pytest.raises(OutputError, match="filled by something else"):
+        run(load_scenario(NOMINAL), out, duration=0.05, figures=False)
+    assert (out / "notes.txt").read_text() == "written by hand during the run"
+    staged = list(tmp_path.glob(".out.staging-*"))
+    assert staged and (staged[0] / "summary.json").exists()  # the results are kept

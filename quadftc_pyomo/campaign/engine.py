@@ -20,6 +20,7 @@ import pandas as pd
 
 from .. import stops
 from ..atomic import atomic_write_json
+from ..errors import UserError
 from ..stops import StopGuard
 from .cases import BASELINE_MODES, Case, expand
 from .spec import Campaign
@@ -66,6 +67,9 @@ def scenario_columns(case: Case) -> dict:
 def _executor(workers: int, scheduler: str | None, timeout_s: float | None):
     """The ``run(tasks, on_row, on_start, stop)`` of the local pool or of a Dask cluster."""
     if scheduler is not None:
+        if timeout_s is not None:  # Dask has no way to stop one running task of ours
+            raise UserError("timeout_s applies to the local pool only; remove it from the "
+                            "campaign file to run it with --scheduler")
         from .dask_exec import DaskExecutor
 
         return DaskExecutor(scheduler)

@@ -11,15 +11,15 @@ is locked (``flock`` on ``<out>/.lock``) while a campaign writes it.
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 from pathlib import Path
 
 import pandas as pd
 
-from ..atomic import _json_default, finite_json
+from ..atomic import finite_json, json_default
 from ..errors import UserError
+from ..run_folder import lock_file
 
 ROWS = "rows.jsonl"
 STORE_VERSION = 1
@@ -44,16 +44,12 @@ class Store:
         self.out = Path(out)
         try:
             self.out.mkdir(parents=True, exist_ok=True)
-            self._lock = os.open(self.out / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
             raise UserError(f"--out {self.out}: cannot write there: {exc.strerror or exc}") \
                 from None
-        try:
-            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(self._lock)
-            raise UserError(f"--out {self.out}: another campaign is writing this folder; "
-                            "wait for it or choose another --out") from None
+        self._lock = lock_file(self.out / ".lock", f"--out {self.out}: another campaign is "
+                               "writing this folder; wait for it or choose another --out",
+                               UserError)  # fmt: skip
         self.path = self.out / ROWS
         self.rows = self._repair()
         self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
@@ -84,7 +80,7 @@ class Store:
     def append(self, row: dict) -> None:
         """Write one row durably (one ``write``, then ``fsync``)."""
         clean, _ = finite_json(row)
-        line = json.dumps(clean, default=_json_default, allow_nan=False) + "\n"
+        line = json.dumps(clean, default=json_default, allow_nan=False) + "\n"
         os.write(self._fd, line.encode())
         os.fsync(self._fd)
         self.rows.append(clean)

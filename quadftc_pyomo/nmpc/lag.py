@@ -19,12 +19,6 @@ from .model import build_fault_model, build_healthy_model
 from .solvers import NMPCSolver, SolveResult, make_solver
 
 
-def scaled_torques(params: QuadParams, speeds: np.ndarray) -> np.ndarray:
-    """Torques (11) of rotor ``speeds`` [rpm], divided by ``torque_scale`` (D3)."""
-    s = np.asarray(speeds, dtype=float)
-    return (params.M[1:] @ (s * s)) / params.torque_scale  # (11)
-
-
 class LagSolver:
     """A solve path of a lag-aware model that writes ``u_act0`` before each solve.
 

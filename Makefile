@@ -77,7 +77,7 @@ clean:
 # ---- mutation testing (issue 13): not for CI, about an hour; writes results/mutation.md
 MUT_STAMP := $(VENV)/.installed-mutation
 MUT_DIR   := build/mutation
-MUT_TREE  := quadftc_pyomo tests scenarios examples docs results README.md Makefile pyproject.toml
+MUT_TREE  := quadftc_pyomo tests scenarios campaigns examples docs results README.md Makefile pyproject.toml
 
 $(MUT_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet -e '.[test,mutation]'

@@ -4,6 +4,7 @@ Subprocess tests send real signals to ``python -m quadftc_pyomo run``; the
 in-process ones check the same rules through :func:`quadftc_pyomo.runner.run`.
 """
 
+import contextlib
 import errno
 import fcntl
 import json
@@ -181,17 +182,23 @@ def test_unusable_out_is_refused_before_simulating(tmp_path, case):
     assert not list(tmp_path.glob(".*staging*"))
 
 
-def test_read_only_filesystem_is_refused(tmp_path):
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs",
-                                           str(ro)], capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a read-only filesystem here")
+@contextlib.contextmanager
+def _tmpfs(path: Path, options: str):
+    """A tmpfs mounted at ``path`` for the block (root only; the test is skipped otherwise)."""
+    path.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs",
+                                           str(path)], capture_output=True).returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs ({options}) here")
     try:
+        yield path
+    finally:
+        subprocess.run(["umount", str(path)], check=True)
+
+
+def test_read_only_filesystem_is_refused(tmp_path):
+    with _tmpfs(tmp_path / "ro", "ro,size=64k") as ro:
         with pytest.raises(OutputError, match="Read-only file system"):
             run(load_scenario(NOMINAL), ro / "out", duration=0.05)
-    finally:
-        subprocess.run(["umount", str(ro)], check=True)
 
 
 def test_previous_run_is_replaced_whole_and_partial_runs_go_beside(tmp_path, monkeypatch):
@@ -248,12 +255,7 @@ def test_full_small_disk_keeps_the_data_and_warns_for_the_figures(tmp_path, monk
 
 
 def test_real_full_filesystem_gives_one_line_and_keeps_what_was_written(tmp_path):
-    small = tmp_path / "small"
-    small.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3200k", "tmpfs",
-                                           str(small)], capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a small filesystem here")
-    try:
+    with _tmpfs(tmp_path / "small", "size=3200k") as small:
         (small / "ballast").write_bytes(b"\0" * 200_000)  # leave less than the figures need
         proc = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(NOMINAL), "--out",
                                str(small / "out"), "--duration", "0.5", "--quiet"], cwd=ROOT,
@@ -265,8 +267,6 @@ def test_real_full_filesystem_gives_one_line_and_keeps_what_was_written(tmp_path
         else:
             assert proc.returncode in (2, 5), proc.stderr
             assert len(proc.stderr.strip().splitlines()) == 1
-    finally:
-        subprocess.run(["umount", str(small)], check=True)
 
 
 def test_write_failure_of_data_is_an_error_naming_the_staging_folder(tmp_path, monkeypatch):

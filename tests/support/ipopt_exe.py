@@ -16,6 +16,8 @@ from pathlib import Path
 
 from pyomo.common import Executable
 
+from .ipopt_shim import VERSION
+
 SHIM = Path(__file__).resolve().parent / "ipopt_shim.py"
 
 
@@ -23,7 +25,11 @@ SHIM = Path(__file__).resolve().parent / "ipopt_shim.py"
 def ipopt_on_path(directory: Path) -> Iterator[Path]:
     """Within the block, ``ipopt`` on PATH (written into ``directory``) runs the shim."""
     exe = Path(directory) / "ipopt"
-    exe.write_text(f'#!/bin/sh\nexec "{sys.executable}" "{SHIM}" "$@"\n')
+    # `-v` answered by the shell: Pyomo gives `ipopt -v` 2 s, which a Python start can
+    # exceed on a loaded machine (seen with both cores busy)
+    exe.write_text(f'#!/bin/sh\n'
+                   f'if [ "$1" = "-v" ] && [ $# -eq 1 ]; then echo "{VERSION}"; exit 0; fi\n'
+                   f'exec "{sys.executable}" "{SHIM}" "$@"\n')
     exe.chmod(exe.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
     old = os.environ.get("PATH", "")
     os.environ["PATH"] = f"{exe.parent}{os.pathsep}{old}"

@@ -87,6 +87,10 @@ MUTANTS = (
     Mutant("mode_switch_taken_for_2b", "quadftc_pyomo/modes.py",
            "elif rotor == self.mode.rotor:", "elif rotor != self.mode.rotor:",
            (f"{T}::test_mode_manager_2a_2b_switch_closed_loop",)),
+    Mutant("position_kp_kd_swapped", "quadftc_pyomo/position.py",
+           "ref.acc + self.kp * (ref.pos - x[POS]) + self.kd * (ref.vel - x[VEL])",
+           "ref.acc + self.kd * (ref.pos - x[POS]) + self.kp * (ref.vel - x[VEL])",
+           ("tests/test_position_gains.py",)),  # the paper's kp = kd hides it
     Mutant("fdi_period_closes_at_step_0", "quadftc_pyomo/ftc.py",
            "return n > 0 and n % self.k_fdi == 0", "return n % self.k_fdi == 0",
            ("tests/test_ftc.py::test_schedule_runs_each_block_on_its_own_integer_period",)),

@@ -49,8 +49,14 @@ def test_each_channel_has_its_std_and_a_constant_bias(channel):
         m = sensor.measure(0.0, X, attitude=True, position=True)
         reads.append(m.state()[sl] - X[sl])
     err = np.array(reads)
-    bias = err.mean(axis=0)
-    assert np.all(np.abs(bias) > 0) and np.all(np.abs(bias) < 3 * 0.5)  # one draw per run
+    # the bias alone: the same offset at every read, drawn once per run from its own stream
+    only_bias = Sensor(_noise(**{f"{channel}_bias_std": 0.5}))
+    offsets = np.array([only_bias.measure(0.0, X).state()[sl] - X[sl] for _ in range(5)])
+    b = offsets[0]
+    assert np.all(offsets == b) and np.all(np.abs(b) > 1e-3) and np.all(np.abs(b) < 4 * 0.5)
+    # with white noise on top, the same bias (own stream) plus zero-mean noise of std 0.02
+    se = 0.02 / np.sqrt(len(reads))
+    np.testing.assert_allclose(err.mean(axis=0), b, atol=4 * se)
     np.testing.assert_allclose(err.std(axis=0), 0.02, rtol=0.06)  # 4000 samples: ~1 % s.e.
     # the other channels stay exact
     others = np.delete(np.arange(12), np.arange(12)[sl])

@@ -68,3 +68,14 @@ def test_fault_truth_columns(log):
     assert (log.loc[fault_mode, "mode_rotor"] == ROTOR).all()
     np.testing.assert_allclose(log.loc[fault_mode, "mode_alpha"], ALPHA, atol=5e-3)
     assert log.loc[~fault_mode, "mode_alpha"].isna().all()
+
+
+def test_logged_residual_is_the_last_fdi_sample_of_the_step(log):
+    """Each attitude step logs the residual (34) of the latest FDI sample (1 kHz: the sample
+    taken at the step itself, before the NMPC)."""
+    d = log[["d1", "d2", "d3"]].to_numpy()
+    norm = log["norm_d"].to_numpy()
+    np.testing.assert_allclose(norm[1:], np.linalg.norm(d[1:], axis=1), rtol=1e-12)
+    assert np.all(norm[1:] > 0.0)  # an FDI sample at every step after the first
+    after = (log["t"] > T_FAULT + 0.005).to_numpy()
+    assert norm[after].max() > 1e3 * np.median(norm[~after][1:])  # the fault shows in it

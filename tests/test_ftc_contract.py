@@ -133,3 +133,19 @@ def test_lag_aware_controller_in_fault_mode_holds_the_stuck_rotor_in_its_predict
         out = ctrl.step(Measurement.exact(n * DT, x))
     assert ctrl.mode.rotor == 3 and out is not None
     assert ctrl.rotors.speeds[2] == pytest.approx(0.6 * P.Omega_max, rel=1e-12)
+
+
+def test_an_attitude_record_holds_the_reference_and_the_latest_fdi_sample():
+    ctrl = FaultTolerantController.from_scenario(_scenario(fdi_hz=500.0), P)
+    latest = None
+    for n in range(0, 230):
+        t = n * DT
+        out = ctrl.step(Measurement.exact(t, _x(ctrl, n)))
+        if out.fdi is not None:
+            latest = out.fdi  # the FDI runs before the attitude step of the same period
+        if out.attitude is not None:
+            rec = out.attitude
+            t_pos = (n // 100) * 0.1  # the reference is sampled at the 10 Hz position steps
+            np.testing.assert_array_equal(rec.ref.pos, ctrl.trajectory(t_pos).pos)
+            assert rec.t == t and rec.fdi is latest
+            assert (rec.fdi is None) == (n == 0)

@@ -1,11 +1,17 @@
 """Write results/mutation.md from a finished ``mutmut run`` (``make mutants``).
 
 Usage: ``python -m tests.support.mutation_report BUILD_DIR OUT.md``, where
-BUILD_DIR is the folder ``mutmut run`` ran in (it holds ``mutants/``). The score
-per module counts killed / (killed + survived + timeout + suspicious); mutants
-without a covering test ("no tests") count as survivors. Each survivor gets the
-one-line reason of :data:`tests.support.mutation_notes.NOTES`, or is flagged
-as not argued yet.
+BUILD_DIR is the folder ``mutmut run`` ran in (it holds ``mutants/``). Per module:
+
+- *strict*: killed / checked, where checked is every mutant with a verdict; a
+  timeout, a mutant without a covering test ("no tests") and a suspicious one count
+  as not killed;
+- *score*: (killed + timeout) / (checked - equivalent), mutmut's own count of caught
+  mutants (a timeout ends the run of the suite) with the survivors argued equivalent
+  in :data:`tests.support.mutation_notes.NOTES` (a note starting "equivalent:") set
+  aside. This is the figure of issue 13's 95 % target.
+
+Each mutant that is not killed gets its one-line note, or is flagged as not argued yet.
 """
 
 from __future__ import annotations
@@ -22,6 +28,32 @@ from .mutation_notes import NOTES
 
 KILLED = ("killed", "caught by type check", "segfault")
 NOT_KILLED = ("survived", "no tests", "timeout", "suspicious")
+EQUIVALENT = "equivalent:"
+
+
+def is_equivalent(name: str) -> bool:
+    """True if the mutant is argued equivalent in the notes."""
+    return NOTES.get(name, "").startswith(EQUIVALENT)
+
+
+def scores(by_name: dict[str, str]) -> dict[str, float | int | None]:
+    """Counts and the two scores of one module (see the module docstring)."""
+    c = Counter(by_name.values())
+    kill = sum(c[s] for s in KILLED)
+    checked = kill + sum(c[s] for s in NOT_KILLED)
+    equiv = sum(1 for n, s in by_name.items() if s in NOT_KILLED and s != "timeout"
+                and is_equivalent(n))  # fmt: skip
+    caught = kill + c["timeout"]
+    return {
+        "mutants": len(by_name), "killed": kill, "checked": checked, "equivalent": equiv,
+        "strict": kill / checked if checked else None,
+        "score": caught / (checked - equiv) if checked - equiv > 0 else None,
+        **{s: c[s] for s in ("survived", "no tests", "timeout", "not checked")},
+    }  # fmt: skip
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100.0 * x:.1f} %"
 
 
 def load(build: Path) -> dict[str, dict[str, str]]:
@@ -47,19 +79,29 @@ def _diff(build: Path, name: str) -> str:
 def render(build: Path, results: dict[str, dict[str, str]]) -> str:
     """The Markdown report."""
     rows, survivors = [], []
-    for module, by_name in results.items():
-        c = Counter(by_name.values())
-        kill, bad = sum(c[s] for s in KILLED), sum(c[s] for s in NOT_KILLED)
-        score = f"{100.0 * kill / (kill + bad):.1f} %" if kill + bad else "-"
-        rows.append(f"| {module} | {len(by_name)} | {kill} | {c['survived']} | {c['no tests']} "
-                    f"| {c['timeout']} | {c['not checked']} | {score} |")  # fmt: skip
-        survivors += [(module, n, s) for n, s in by_name.items() if s in NOT_KILLED]
-    lines = ["| module | mutants | killed | survived | no tests | timeout | not checked | score |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |", *rows, "",
-             "## Survivors", ""]  # fmt: skip
+    total: dict[str, str] = {}
+    for module, by_name in [*results.items(), ("all", None)]:
+        if by_name is None:
+            by_name = total
+        else:
+            total.update(by_name)
+            survivors += [(module, n, s) for n, s in by_name.items() if s in NOT_KILLED]
+        k = scores(by_name)
+        name = f"**{module}**" if module == "all" else module
+        rows.append(f"| {name} | {k['mutants']} | {k['killed']} | {k['timeout']} "
+                    f"| {k['survived']} | {k['no tests']} | {k['equivalent']} "
+                    f"| {k['not checked']} | {_pct(k['strict'])} | {_pct(k['score'])} |")
+    lines = ["| module | mutants | killed | timeout | survived | no tests | of which equivalent "
+             "| not checked | strict | score |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |", *rows, "",
+             "## Mutants not killed", ""]  # fmt: skip
     for _module, name, status in survivors:
         note = NOTES.get(name, "**not argued yet**")
         lines.append(f"- `{name}` ({status}): `{_diff(build, name)}` -- {note}")
+    stale = sorted(n for n in NOTES if total.get(n) not in NOT_KILLED)
+    if stale:  # a note must describe a live mutant: killed or renamed ones are flagged
+        lines += ["", "## Notes for mutants that are killed or unknown now", "",
+                  *(f"- `{n}` ({total.get(n, 'unknown')})" for n in stale)]
     return "\n".join(lines) + "\n"
 
 

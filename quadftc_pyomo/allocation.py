@@ -157,13 +157,16 @@ def chebyshev_centre(A: np.ndarray, c: np.ndarray, scale: np.ndarray | None = No
     s = np.ones(n) if scale is None else np.asarray(scale, dtype=float)
     As = A * s  # constraints in scaled coordinates z = x / s
     norms = np.linalg.norm(As, axis=1)
-    # maximise r s.t. As z + r |a_i| <= c; r free so an empty set gives r < 0
+    # maximise r s.t. As z + r |a_i| <= c, each row divided by |a_i| (the same LP: rows of
+    # (20) are ~Omega_max^2 per unit torque, and HiGHS returned a suboptimal, even
+    # infeasible, centre for the thin sets near T_r = 0 or T_max without this);
+    # r free so an empty set gives r < 0
     obj = np.zeros(n + 1)
     obj[-1] = -1.0
     res = linprog(
         obj,
-        A_ub=np.hstack((As, norms[:, None])),
-        b_ub=c,
+        A_ub=np.hstack((As / norms[:, None], np.ones((len(c), 1)))),
+        b_ub=np.asarray(c, dtype=float) / norms,
         bounds=[(None, None)] * n + [(None, None)],
         method="highs",
     )

@@ -126,7 +126,14 @@ def test_instant_rotors_ignore_a_time_constant_they_carry():
     assert not hasattr(carrying._solver("healthy").model, "u_act")
 
 
-def test_another_controller_on_other_solvers_leaves_the_warm_start_alone():
+@pytest.fixture
+def own_cache(monkeypatch):
+    """An empty solver cache for this test; the process's own is put back afterwards."""
+    monkeypatch.setattr(cache, "_cache", type(cache._cache)())
+    monkeypatch.setattr(cache, "_owner", {})
+
+
+def test_another_controller_on_other_solvers_leaves_the_warm_start_alone(own_cache):
     """A run is bit-identical whether or not another controller uses other cached solvers
     in between (docs/nmpc.md: per-process cache)."""
     refs = [np.array([0.02 * k, -0.01 * k, 0.0]) for k in range(6)]
@@ -140,5 +147,5 @@ def test_another_controller_on_other_solvers_leaves_the_warm_start_alone():
         mixed.append(first.healthy_step(ETA, W, r, T).tau)
         other.fault_step(3, OA, ETA, W, np.zeros(2), T)  # its own, fault, solver
     cache.clear()
-    for a, b in zip(solo, mixed, strict=True):
+    for a, b in zip(solo, mixed, strict=True):  # own_cache restores the process's cache
         np.testing.assert_array_equal(a, b)

@@ -18,6 +18,7 @@ from quadftc_pyomo.fdi import (
     FDI,
     W_FDI,
     desired_normalised_torque,
+    detect,
     normalisation,
     normalise,
     observe_torque,
@@ -121,3 +122,7 @@ def test_detection_is_strict_at_gamma_and_has_no_margin_for_instant_rotors(extra
         assert out.rotor == 1
     else:
         assert out.rotor is None and out.Omega_alpha_sq is None  # nothing isolated
+    # (41) itself at gamma exactly: ||d|| > gamma, strict
+    d_at = np.array([gamma, 0.0, 0.0])
+    assert detect(d_at, gamma) == (gamma, False)
+    assert detect(d_at * (1.0 + 1e-12), gamma)[1] is True

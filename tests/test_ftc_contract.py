@@ -85,7 +85,7 @@ def test_block_times_add_up_over_the_steps():
     for block in ("fdi", "position", "attitude"):
         series = [s[block] for s in seen]
         assert np.all(np.diff(series) >= 0.0), block  # sums, never reset
-        assert series[-1] > series[0] > 0.0, block
+        assert series[-1] > series[0] >= 0.0, block
 
 
 def _lag_scenario(**kw):

@@ -24,8 +24,8 @@ P = QuadParams()
 T_FAULT, ROTOR, ALPHA = 0.1, 2, 0.55
 
 
-@pytest.fixture(scope="module")
-def log():
+@pytest.fixture
+def log():  # per test: mutmut maps a function to the tests that run it
     sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
     sc = replace(sc, faults=(FaultEvent(t=T_FAULT, rotor=ROTOR, alpha=ALPHA),))
     res = simulate(sc, duration=0.25)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -22,7 +23,7 @@ from quadftc_pyomo.scenario import load_scenario
 from quadftc_pyomo.summary import SCHEMA_VERSION, summarize, timing_stats
 
 P = QuadParams()
-SC = load_scenario("scenarios/alpha_change.yaml")
+SC = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "alpha_change.yaml")
 
 
 def _percentile(values, q):

@@ -1,8 +1,10 @@
 """One-line reasons for the mutants of ``make mutants`` that are not killed.
 
-Keys are mutmut 3 mutant names. A reason is either the argument that the mutant
-is equivalent (no input can tell it from the original) or the test that now
-kills it; results/mutation.md prints it next to the survivor.
+Keys are mutmut 3 mutant names. A reason is the argument that the mutant is
+equivalent ("equivalent:": no input of the documented domain, numbers, tells it from
+the original; the dtype mutants differ on strings or objects, which no API takes), or
+why it is left alive, or for a timeout the test that kills it alone;
+results/mutation.md prints it next to the mutant.
 """
 
 _CC = "quadftc_pyomo.allocation.x_chebyshev_centre__mutmut_"
@@ -17,8 +19,6 @@ _MODEL = "quadftc_pyomo.nmpc.model.x_"
 _FTC = "quadftc_pyomo.ftc.xǁFaultTolerantControllerǁ"
 _TOL = ("left alive (not equivalent): differs only when the tested quantity equals the "
         "tolerance exactly, a float coincidence; a test would pin the tolerance's own end")
-_INSTANT = ("equivalent: with instant rotors the FDI gets no rate_sq, so its tau_m never "
-            "enters the margin (D15); instant models carry tau_m 0 unless the vehicle's")
 _HOLD = ("left alive (not equivalent): without the speed, hold() marks the rotor and the next "
          "advance() sets its predicted speed to its reference, the same estimate (24); only "
          "the lagged torque the NMPC starts from at the switching step differs")
@@ -53,8 +53,9 @@ NOTES: dict[str, str] = {
     "quadftc_pyomo.fdi.x_estimate_stuck_speed_sq__mutmut_13": "equivalent: as _11",
     **{_CTRL + f"reset__mutmut_{k}": _RESET for k in (4, 5, 6)},
     _CTRL + "fault_step__mutmut_47": (
-        "equivalent: the roll and pitch torque scales are both L K_T Omega_max^2 "
-        "(QuadParams.torque_scale), and a ball scaled alike on both axes has the same centre"),
+        "left alive (not equivalent, found by review): roll and pitch share one torque scale, "
+        "so scaled and unscaled balls are the same, but where the largest ball is not unique "
+        "HiGHS may return another centre of it; the safe torque lies in (25) either way"),
     "quadftc_pyomo.summary.x_timing_stats__mutmut_3": (
         "equivalent: every statistic goes through float(), and numpy's mean, median, "
         "percentile and max of integers are those of the same values as floats"),
@@ -75,10 +76,9 @@ NOTES: dict[str, str] = {
     "quadftc_pyomo.ftc.x_steps_per__mutmut_11": _TOL,
     _FTC + "_check_time__mutmut_6": _TOL,
     _FTC + "__init____mutmut_33": (
-        "equivalent in every output: prepare() builds rotor 2's fault model at its first "
-        "fault step instead of at construction (its documented purpose is the time of that "
-        "step)"),
-    _FTC + "__init____mutmut_39": _INSTANT,
+        "left alive (not equivalent): rotor 2's fault model is then built at its first fault "
+        "step, not at construction; the commands are the same, the time of that step and the "
+        "cache's contents after construction differ"),
     _FTC + "__init____mutmut_73": (
         "equivalent: _ref is set at step 0 (the position loop runs at n = 0) before anything "
         "reads it"),
@@ -123,8 +123,11 @@ NOTES: dict[str, str] = {
     _MODEL + "_declare_objective__mutmut_13": "equivalent: range(0, N) and range(N) are equal",
     _MODEL + "_declare_objective__mutmut_50": (
         "equivalent: Pyomo's default objective sense is minimize"),
-    _CC + "9": "equivalent: np.asarray of a float array or list of floats is float without dtype",
+    _CC + "9": "equivalent: for numeric input (the documented one) np.asarray of floats is float",
     _CC + "11": "equivalent: as _9, the dtype argument removed",
     _CC + "28": "equivalent: maximising 2 r instead of r has the same maximiser (the LP's x, r)",
-    _CC + "44": "equivalent: scipy's linprog lower-cases the method name",
+    _CC + "52": "equivalent: scipy's linprog lower-cases the method name",
+    _CC + "46": ("equivalent: for numeric input, c divided by the float row norms is float "
+                 "whatever its dtype"),
+    _CC + "48": "equivalent: as _46, the dtype argument removed",
 }

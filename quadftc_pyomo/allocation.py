@@ -159,14 +159,15 @@ def chebyshev_centre(A: np.ndarray, c: np.ndarray, scale: np.ndarray | None = No
     norms = np.linalg.norm(As, axis=1)
     # maximise r s.t. As z + r |a_i| <= c, each row divided by |a_i| (the same LP: rows of
     # (20) are ~Omega_max^2 per unit torque, and HiGHS returned a suboptimal, even
-    # infeasible, centre for the thin sets near T_r = 0 or T_max without this);
-    # r free so an empty set gives r < 0
+    # infeasible, centre for the thin sets near T_r = 0 or T_max without this; a zero
+    # row, 0 <= c_i, is kept as it is); r free so an empty set gives r < 0
+    w = np.where(norms > 0.0, norms, 1.0)
     obj = np.zeros(n + 1)
     obj[-1] = -1.0
     res = linprog(
         obj,
-        A_ub=np.hstack((As / norms[:, None], np.ones((len(c), 1)))),
-        b_ub=np.asarray(c, dtype=float) / norms,
+        A_ub=np.hstack((As / w[:, None], (norms / w)[:, None])),
+        b_ub=np.asarray(c, dtype=float) / w,
         bounds=[(None, None)] * n + [(None, None)],
         method="highs",
     )

@@ -46,3 +46,14 @@ def test_the_safe_command_at_full_thrust_is_zero_torque():
     prev = np.array([0.3, -0.2, 0.1]) * P.torque_scale
     tau = ctrl._safe(A, c, prev, P.torque_scale)
     np.testing.assert_allclose(tau / P.torque_scale, 0.0, atol=1e-9)
+
+
+def test_a_zero_row_is_a_condition_on_c_alone():
+    """0 z <= c_i: no constraint when c_i >= 0, an empty set when c_i < 0 (as before the
+    rows were divided by their norms)."""
+    A = np.array([[1.0, 0.0], [0.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    vacuous = al.chebyshev_centre(A, np.array([1.0, 0.0, 1.0, 2.0, 2.0]))
+    np.testing.assert_allclose(vacuous.x[0], 0.0, atol=1e-12)
+    assert vacuous.radius == pytest.approx(1.0, abs=1e-12)
+    empty = al.chebyshev_centre(A, np.array([1.0, -1.0, 1.0, 2.0, 2.0]))
+    assert empty.radius == -np.inf

@@ -1,0 +1,170 @@
+"""The curated mutants: plausible bugs that the fast tier must kill, by behaviour.
+
+Each names its target by import path and its change as a piece of Python
+(:mod:`tests.support.planting`); ``tests`` are the fast-tier tests that must fail with
+it planted, in this process. ``group`` says where it comes from: ``survivor`` (a
+survivor class of mutmut's measurement), ``curated`` (a plausible bug of the same
+blocks), ``planted`` (a bug planted by hand in a module mutmut did not cover) and
+``swap`` (a slip mutmut does not make: swapped rows, signs, arguments).
+No test of ``tests/test_reproduce.py`` (the committed-results regression) may be a
+killer: it would accept the bug after the next ``make reproduce``.
+"""
+
+from __future__ import annotations
+
+from .planting import Mutant, Replace, SwapArgs
+
+A = "tests/test_asymmetric_vehicle.py"
+S = "tests/test_sample_times.py"
+T = "tests/test_fdi.py"
+
+_PLANT = "quadftc_pyomo.plant:_rhs"
+_SAFE = "quadftc_pyomo.nmpc.controller:AttitudeController._safe"
+_VACC = "quadftc_pyomo.position:PositionController.virtual_acceleration"
+_DYN = "quadftc_pyomo.nmpc.model:_declare_dynamics"
+
+SURVIVOR = (
+    Mutant("plant_Jx_Jy_swapped", _PLANT, SwapArgs(3, 4), (A,)),
+    Mutant("safe_command_always_towards_zero", _SAFE,
+           Replace("np.all(c > ZERO_MARGIN * self.params.Omega_max_sq)", "True", "self A c"),
+           ("tests/test_safe_command.py",)),
+    Mutant("divergence_check_ignores_pitch", "quadftc_pyomo.outcome:exit_check",
+           Replace("max(abs(x[_PHI]), abs(x[_THETA]))", "abs(x[_PHI])", "x pos_ref"),
+           ("tests/test_ftc.py::test_exit_check_stops_on_each_axis",)),
+    Mutant("observer_divides_by_fixed_1ms", "quadftc_pyomo.fdi:FDI.update",
+           Replace("observe_torque(self._J, w, self._omega_prev, self.dt_fdi)",
+                   "observe_torque(self._J, w, self._omega_prev, 1e-3)"), (S, A)),
+    Mutant("delay_from_the_first_fault", "quadftc_pyomo.summary:_match_faults",
+           Replace('first["t"] - f["t"]', 'first["t"] - fault_truth[0]["t"]', "fault_truth"),
+           ("tests/test_fault_matching.py",)),
+    Mutant("matching_not_bounded_by_next_fault", "quadftc_pyomo.summary:_match_faults",
+           Replace('[d for d in detections if f["t"] <= d["t"] < t_next]',
+                   '[d for d in detections if f["t"] <= d["t"]]', "fault_truth detections"),
+           ("tests/test_fault_matching.py",)),
+    Mutant("fdi_sample_stamped_at_period_start",
+           "quadftc_pyomo.ftc:FaultTolerantController._fdi_sample",
+           Replace("self.fdi.update(meas.t, meas.fdi_rates, mean_sq, rate_sq)",
+                   "self.fdi.update(meas.t - self.schedule.k_fdi * self.schedule.dt,"
+                   " meas.fdi_rates, mean_sq, rate_sq)", "self meas"), (S,)),
+    Mutant("nmpc_euler_step_doubled", _DYN,
+           Replace("m.dt = dt", "m.dt = dt = 2 * dt", "m params dt"), (S,)),
+    Mutant("nmpc_horizon_off_by_one", "quadftc_pyomo.nmpc.model:build_healthy_model",
+           Replace("N = int(settings.horizon)", "N = int(settings.horizon) + 1",
+                   "params settings"), (S,)),
+)
+
+CURATED = (
+    Mutant("plant_gyroscopic_sign", _PLANT,
+           Replace("((Jz - Jx) * wz * wx + tt) / Jy", "((Jx - Jz) * wz * wx + tt) / Jy",
+                   "x m_inv g Jx Jy Jz T tp tt"), (A, "tests/test_plant.py")),
+    Mutant("params_J_inv_swapped", "quadftc_pyomo.params:QuadParams.J_inv",
+           Replace("np.diag([1.0 / self.Jx, 1.0 / self.Jy, 1.0 / self.Jz])",
+                   "np.diag([1.0 / self.Jy, 1.0 / self.Jx, 1.0 / self.Jz])"), (A,)),
+    Mutant("fault_set_25_stuck_rotor_sign", "quadftc_pyomo.allocation:fault_feasible_set",
+           Replace("G[:, 0] * T - G @ fa.M_hat_i * Omega_alpha_sq",
+                   "G[:, 0] * T + G @ fa.M_hat_i * Omega_alpha_sq",
+                   "params fa T Omega_alpha_sq"), (A,)),
+    Mutant("fdi_yaw_normalised_by_L_KT", "quadftc_pyomo.fdi:normalisation",
+           Replace("np.array([1.0 / lkt, 1.0 / lkt, 1.0 / params.b])",
+                   "np.array([1.0 / lkt, 1.0 / lkt, 1.0 / lkt])", "params"), (A,)),
+    Mutant("table_1_rotors_1_3_swapped", "quadftc_pyomo.fdi:isolate",
+           Replace("1 if same else 3", "3 if same else 1"), (f"{T}::test_table_1_isolation",)),
+    Mutant("estimate_43_wrong_sign", "quadftc_pyomo.fdi:estimate_stuck_speed_sq",
+           Replace("(-1.0) ** i", "(-1.0) ** (i + 1)", "i"),
+           (f"{T}::test_estimate_2a_from_healthy",)),
+    Mutant("mode_switch_taken_for_2b", "quadftc_pyomo.modes:ModeManager.commit",
+           Replace("rotor == self.mode.rotor", "rotor != self.mode.rotor"),
+           (f"{T}::test_mode_manager_2a_2b_switch_closed_loop",)),
+    Mutant("position_kp_kd_swapped", _VACC,
+           Replace("ref.acc + self.kp * (ref.pos - x[POS]) + self.kd * (ref.vel - x[VEL])",
+                   "ref.acc + self.kd * (ref.pos - x[POS]) + self.kp * (ref.vel - x[VEL])",
+                   "self x ref"),
+           ("tests/test_position_gains.py",), "the paper's kp = kd hides it"),
+    Mutant("sensor_bias_not_added", "quadftc_pyomo.sensors:Sensor._read",
+           Replace("v = v + self._bias[name]", "v = v", "self name"),
+           ("tests/test_sensors.py::test_each_channel_has_its_std_and_a_constant_bias",)),
+    Mutant("exit_check_from_the_origin", "quadftc_pyomo.outcome:exit_check",
+           Replace("(x[S.POS] - pos_ref).tolist()", "(x[S.POS] - 0.0 * pos_ref).tolist()",
+                   "x pos_ref"), ("tests/test_exit_check.py",)),
+    Mutant("log_torques_from_the_references", "quadftc_pyomo.logs:control_row",
+           Replace("u = params.M @ speeds**2", "u = params.M @ cmd.speeds_ref**2",
+                   "rec x ref_now plant params"), ("tests/test_log_columns.py",)),
+    Mutant("fdi_period_closes_at_step_0", "quadftc_pyomo.ftc:Schedule.fdi_due",
+           Replace("n > 0 and n % self.k_fdi == 0", "n % self.k_fdi == 0", "self n"),
+           ("tests/test_ftc.py::test_schedule_runs_each_block_on_its_own_integer_period",)),
+)
+
+_PC = "quadftc_pyomo.position:invert_acceleration"
+_INV = "quadftc_pyomo.position:PositionController.invert"
+PLANTED = (
+    Mutant("fl_roll_sign", _PC,
+           Replace("math.asin(params.m * (v1 * sps - v2 * cps) / T)",
+                   "math.asin(params.m * (v2 * cps - v1 * sps) / T)", "params v psi"),
+           ("tests/test_position.py",)),
+    Mutant("fl_pitch_sin_cos_swapped", _PC,
+           Replace("math.atan((v1 * cps + v2 * sps) / az)", "math.atan((v1 * sps + v2 * cps) / az)",
+                   "params v psi"), ("tests/test_position.py",)),
+    Mutant("fl_feed_forward_dropped", _VACC,
+           Replace("ref.acc + self.kp * (ref.pos - x[POS]) + self.kd * (ref.vel - x[VEL])",
+                   "self.kp * (ref.pos - x[POS]) + self.kd * (ref.vel - x[VEL])", "self x ref"),
+           ("tests/test_position.py",)),
+    Mutant("fl_guard_value", _INV,
+           Replace("vg[2] = (MIN_VERTICAL_RATIO - 1.0) * g", "vg[2] = -g"),
+           ("tests/test_position.py",)),
+    Mutant("fl_thrust_without_mass", _PC,
+           Replace("T = params.m * math.sqrt(v1 * v1 + v2 * v2 + az * az)",
+                   "T = math.sqrt(v1 * v1 + v2 * v2 + az * az)", "params v psi"),
+           ("tests/test_position.py",)),
+    Mutant("fl_pitch_not_limited", _INV,
+           Replace("theta_l = min(max(theta, -self.eps_max), self.eps_max)", "theta_l = theta"),
+           ("tests/test_position.py",)),
+    Mutant("lag_decay_inverted", "quadftc_pyomo.rotor_model:decay",
+           Replace("math.exp(-h / tau_m)", "math.exp(-tau_m / h)", "h tau_m"),
+           ("tests/test_real_motors.py",)),
+    Mutant("lag_mean_weight_inverted", "quadftc_pyomo.rotor_model:mean_weight",
+           Replace("tau_m / h * (1.0 - math.exp(-h / tau_m))",
+                   "h / tau_m * (1.0 - math.exp(-h / tau_m))", "h tau_m"),
+           ("tests/test_real_motors.py",)),
+    Mutant("step_velocity_without_1_over_T", "quadftc_pyomo.trajectory:Trajectory.__call__",
+           Replace("vel[st.axis] += st.D * ds / st.T", "vel[st.axis] += st.D * ds"),
+           ("tests/test_trajectory.py",)),
+    Mutant("step_acceleration_over_T", "quadftc_pyomo.trajectory:Trajectory.__call__",
+           Replace("acc[st.axis] += st.D * dds / st.T ** 2", "acc[st.axis] += st.D * dds / st.T"),
+           ("tests/test_trajectory.py",)),
+    Mutant("waypoint_velocity_without_1_over_h", "quadftc_pyomo.trajectory:Waypoints.__call__",
+           Replace("dw @ basis / h", "dw @ basis"), ("tests/test_trajectory.py",)),
+    Mutant("circle_velocity_sign", "quadftc_pyomo.trajectory:circle_shape",
+           Replace("((c, s), (-s, c), (-c, -s))", "((c, s), (s, -c), (-c, -s))", "radius"),
+           ("tests/test_trajectory.py",)),
+    Mutant("fault_injected_one_step_late", "quadftc_pyomo.simulation:ClosedLoop.inject_faults",
+           Replace("self._faults[0].t <= t + 1e-09", "self._faults[0].t <= t - self.dt + 1e-09",
+                   "self t"), (S,)),
+    Mutant("logged_alpha_over_omega_max_sq", "quadftc_pyomo.logs:control_row",
+           Replace("plant.stuck_speed / params.Omega_max",
+                   "plant.stuck_speed / params.Omega_max_sq", "rec x ref_now plant params"),
+           ("tests/test_log_columns.py",)),
+)
+
+SWAP = (
+    Mutant("table_1_rotors_2_4_swapped", "quadftc_pyomo.fdi:isolate",
+           Replace("4 if same else 2", "2 if same else 4"), (f"{T}::test_table_1_isolation",)),
+    Mutant("nmpc_gyroscopic_sign", _DYN,
+           Replace("(Jz - Jx) * wz * wx", "(Jx - Jz) * wz * wx"), (A,)),
+    Mutant("M_yaw_row_signs", "quadftc_pyomo.params:QuadParams.M",
+           Replace("[-b, b, -b, b]", "[b, -b, b, -b]"), (A,)),
+    Mutant("M_roll_pitch_rows_swapped", "quadftc_pyomo.params:QuadParams.M",
+           Replace("[[kt, kt, kt, kt], [0.0, -lkt, 0.0, lkt], [-lkt, 0.0, lkt, 0.0],"
+                   " [-b, b, -b, b]]",
+                   "[[kt, kt, kt, kt], [-lkt, 0.0, lkt, 0.0], [0.0, -lkt, 0.0, lkt],"
+                   " [-b, b, -b, b]]"),
+           (A,)),
+    Mutant("stuck_share_added_in_23", "quadftc_pyomo.allocation:fault_speeds_sq",
+           Replace("u_hat - fa.M_hat_i * Omega_alpha_sq", "u_hat + fa.M_hat_i * Omega_alpha_sq",
+                   "fa T tau2 Omega_alpha_sq"), (A,)),
+    Mutant("yaw_26_without_factor_4", "quadftc_pyomo.nmpc.model:_declare_yaw_prediction",
+           Replace("4.0 * fa.M4_i / ts[2]", "fa.M4_i / ts[2]", "m fa ts"), (A,)),
+    Mutant("sample_at_t_applied_taken_as_fresh", "quadftc_pyomo.modes:ModeManager.observe",
+           Replace("out.t <= self._t_applied", "out.t < self._t_applied", "self out"), (T,)),
+)
+
+MUTANTS = SURVIVOR + CURATED + PLANTED + SWAP

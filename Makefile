@@ -4,14 +4,16 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
+EXTRAS_STAMP := $(VENV)/.installed-extras
 PYTEST_ARGS ?=
 
-.PHONY: all venv test test-all lint reproduce figures claims timings diagnose validate docs campaign clean help
+.PHONY: all venv test test-extras test-all lint reproduce figures claims timings diagnose validate docs campaign clean help
 
 help:
 	@echo "make reproduce  - run the paper's scenario and regenerate results/ (figures, claims.md)"
 	@echo "make test       - fast test suite (creates .venv and installs the package)"
-	@echo "make test-all   - all tests, including the slow closed-loop ones"
+	@echo "make test-extras - the tests that need do-mpc and dask (installs them; CI runs it)"
+	@echo "make test-all   - every test: the slow tier and the extras too"
 	@echo "make lint       - ruff"
 	@echo "make docs       - regenerate the generated tables of docs/"
 	@echo "make timings    - solver-timing benchmark (results/timings.md)"
@@ -29,11 +31,16 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# the fast tier: about 2 minutes on 2 cores (docs/testing.md, "Time budget")
 test: $(STAMP)
-	$(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
+	$(PY) -m pytest -q -m "not slow and not extras" --durations=15 $(PYTEST_ARGS)
 
-test-all: $(STAMP)
-	$(PY) -m pytest -q $(PYTEST_ARGS)
+# the tests that need the optional extras (do-mpc, dask); CI runs it after `make test`
+test-extras: $(EXTRAS_STAMP)
+	$(PY) -m pytest -q -m "extras and not slow" --durations=15 $(PYTEST_ARGS)
+
+test-all: $(EXTRAS_STAMP)
+	$(PY) -m pytest -q --durations=15 $(PYTEST_ARGS)
 
 lint: $(STAMP)
 	$(PY) -m ruff check quadftc_pyomo tests
@@ -55,6 +62,10 @@ reproduce: $(STAMP)
 $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet -e '.[test,bench]'
 	touch $(BENCH_STAMP)
+
+$(EXTRAS_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,bench,dask]'
+	touch $(EXTRAS_STAMP) $(BENCH_STAMP)
 
 timings: $(BENCH_STAMP)
 	$(PY) -m quadftc_pyomo bench --scenario scenarios/alpha_change.yaml --out results

@@ -16,14 +16,21 @@ from .stops import StopRequested
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    """Check every file; one line each (ok on stdout, the error on stderr); 2 if any is bad."""
     from .scenario import load_scenario
     from .schema import printable
 
+    code = 0
     for path in args.files:
-        sc = load_scenario(path)
+        try:
+            sc = load_scenario(path)
+        except UserError as exc:
+            print(f"error: {printable(str(exc))}", file=sys.stderr)
+            code = max(code, exc.exit_code)
+            continue
         print(f"{printable(path)}: ok ({sc.name}, {sc.duration:g} s, "
               f"{len(sc.faults)} fault event(s))")
-    return 0
+    return code
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

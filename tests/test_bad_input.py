@@ -280,22 +280,32 @@ def test_file_name_with_newline_gives_one_line(tmp_path, capsys):
     assert "two\\nlines.yaml: duration" in validate(capsys, f)
 
 
-# ------------------------------------------------------------- real processes
-@pytest.mark.parametrize("case", ["fifo", "dev_zero", "deep", "huge_int", "nul", "newline_key"])
-def test_subprocess_validate(tmp_path, case):
-    path = tmp_path / f"{case}.yaml"
+# ------------------------------------------------------------- a real process
+SPECIAL = ["fifo", "dev_zero", "deep", "huge_int", "nul", "newline_key"]
+
+
+def test_a_real_validate_process_gives_one_line_per_bad_file(tmp_path):
+    # one interpreter for the lot: `validate` takes many files and reports each on its line
     texts = {"deep": "x: " + "[" * 50_000 + "]" * 50_000, "huge_int": "duration: " + "9" * 9000,
              "nul": "name: a\x00", "newline_key": '"a\\nb": 1'}
-    if case == "fifo":
-        os.mkfifo(path)
-    elif case == "dev_zero":
-        path = Path("/dev/zero")
-    else:
-        path.write_text("name: a\n" * (case != "nul") + texts[case] + "\n")
-    res = subprocess.run([sys.executable, "-m", "quadftc_pyomo", "validate", os.fspath(path)],
-                         capture_output=True, text=True, timeout=120, cwd=ROOT)
+    paths = []
+    for case in SPECIAL:
+        path = tmp_path / f"{case}.yaml"
+        if case == "fifo":
+            os.mkfifo(path)
+        elif case == "dev_zero":
+            path = Path("/dev/zero")
+        else:
+            path.write_text("name: a\n" * (case != "nul") + texts[case] + "\n")
+        paths.append(path)
+    res = subprocess.run([sys.executable, "-m", "quadftc_pyomo", "validate",
+                          *map(os.fspath, paths)], capture_output=True, text=True, timeout=120,
+                         cwd=ROOT)  # fmt: skip
     assert res.returncode == 2, res.stderr
-    assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr, res.stderr
+    lines = res.stderr.splitlines()
+    assert len(lines) == len(SPECIAL) and "Traceback" not in res.stderr, res.stderr
+    for path, line in zip(paths, lines, strict=True):
+        assert line.startswith(f"error: {os.fspath(path)}: "), line
 
 
 def test_leaves_cover_the_schema():

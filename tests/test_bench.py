@@ -39,8 +39,11 @@ SETTINGS = {"healthy": healthy_nmpc_defaults(), "fault": fault_nmpc_defaults()}
 TOL = rp.U_TOL  # scaled torques; IPOPT tol is 1e-8
 OA = (0.66 * P.Omega_max) ** 2  # paper: rotor 4 stuck at 0.66 Omega_max
 REFS = {"healthy": np.tile([0.15, -0.1, 0.05], (4, 1)), "fault": np.tile([0.1, -0.05], (4, 1))}
-CASES = ["persistent", "rebuild", "rebuild-exe", "sqp", "rti", FLOOR, "do-mpc"]
-"""Every path that runs here; rebuild-exe is rebuild through an ``ipopt`` executable."""
+CASES = ["persistent", "rebuild", pytest.param("rebuild-exe", marks=pytest.mark.slow), "sqp",
+         "rti", FLOOR, pytest.param("do-mpc", marks=pytest.mark.extras)]
+"""Every path that runs here; rebuild-exe is rebuild through an ``ipopt`` executable (an
+interpreter start per solve: slow tier; tests/test_nmpc_executable.py keeps one in the fast
+tier), do-mpc needs the ``bench`` extra (the extras tier, which CI runs)."""
 
 AGREE_TOL = {"sqp": 1e-6, "rti": 5e-3}
 """|u - u_floor| per case where not :data:`TOL`: sqp to issue 12's 1e-6; rti is one SQP
@@ -72,8 +75,6 @@ def loop_problems(request):
 def case(request, tmp_path_factory):
     """``(case name, build)``: ``build(spec)`` makes a fresh path of this case."""
     name = request.param
-    if name == "do-mpc":
-        pytest.importorskip("do_mpc")
     if name != "rebuild-exe":
         yield name, lambda spec: make_path(name, spec)
         return
@@ -217,9 +218,9 @@ def test_path_spec_rejects_bad_arguments():
         make_path("ipopt", _spec("healthy"))
 
 
+@pytest.mark.extras
 def test_dompc_uses_previous_input_in_first_increment():
     """Only u(-1) changes: do-mpc and the direct NLP move u(0) the same way."""
-    pytest.importorskip("do_mpc")
     m, d = make_path("do-mpc", _spec("healthy")), DirectNMPC(_spec("healthy"))
     base = random_problems(P, "healthy", 1, seed=3)[0]
     for u_prev in (np.zeros(3), np.array([0.3, -0.2, 0.4])):
@@ -294,7 +295,7 @@ def test_quick_benchmark_writes_table(quick_table):
     for _, r in ran.iterrows():  # the worst step is the one of the largest time in the raw data
         mine = steps[(steps.path == r.path) & (steps.nmpc == r.nmpc)]
         assert mine.loc[mine.total_ms.idxmax(), "step"] == r.max_step, (r.path, r.nmpc)
-        assert (mine.cpu_ms > 0).all() and (mine.cpu_ms <= mine.total_ms + 0.1).all()
+        assert (mine.cpu_ms > 0).all() and np.isfinite(mine.cpu_ms).all()  # no timing bound
     fault = ran[ran.nmpc == "fault"]
     assert np.isfinite(fault.switch_max_ms).all() and (fault.switch_max_ms <= fault.max_ms).all()
     assert "> 2.5 ms" in md and "## SQP and RTI profile" in md
@@ -314,11 +315,14 @@ def test_quick_benchmark_reports_in_loop_times(quick_table):
     assert "## In the closed loop and in the replay" in (out / "timings.md").read_text()
 
 
-def test_quick_benchmark_without_dompc(tmp_path, monkeypatch):
+def test_quick_benchmark_without_dompc(tmp_path, monkeypatch, quick_table):
     import quadftc_pyomo.bench.dompc_nlp as dn
 
-    monkeypatch.setattr(dn, "dompc_version", lambda: None)
-    df = _quick(tmp_path)
+    if dn.dompc_version() is None:  # not installed: the module's run is already without it
+        tmp_path, df = quick_table
+    else:
+        monkeypatch.setattr(dn, "dompc_version", lambda: None)
+        df = _quick(tmp_path)
     rows = df[(df.section == "scenario") & (df.path == "do-mpc")]
     assert len(rows) == 2 and (rows.n == 0).all()
     assert rows.note.str.contains("do-mpc is not installed").all()

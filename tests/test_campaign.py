@@ -1,8 +1,6 @@
 """Campaign files, case expansion and hashing, the store, resuming (no simulation here)."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -20,9 +18,10 @@ def _campaign(axes, **top):
     return campaign_from_dict({"name": "t", "base": dict(BASE), "axes": axes, **top}, "c.yaml")
 
 
-def _cli(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "quadftc_pyomo", "campaign", *args],
-                          capture_output=True, text=True, cwd=cwd, timeout=120)
+def _cli(*args):
+    from tests.conftest import run_cli
+
+    return run_cli("campaign", *args)
 
 
 def test_product_of_axes_with_a_range_and_a_zip():
@@ -117,9 +116,9 @@ def test_cli_refuses_a_malformed_file_with_one_line_and_exit_2(tmp_path, text, w
     assert not (tmp_path / "out").exists()  # refused before any case ran
 
 
+@pytest.mark.extras
 def test_unreachable_scheduler_fails_fast(tmp_path):
-    pytest.importorskip("distributed")
-    res = _cli("campaigns/tiny.yaml", "--scheduler", "tcp://127.0.0.1:9", "--out",
+    res = _cli(ROOT / "campaigns/tiny.yaml", "--scheduler", "tcp://127.0.0.1:9", "--out",
                str(tmp_path / "o"))
     assert res.returncode == 2 and "cannot reach the Dask scheduler" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1

@@ -16,6 +16,7 @@ from quadftc_pyomo.campaign.engine import run_campaign
 from quadftc_pyomo.campaign.metrics import TIMING_COLUMNS
 from quadftc_pyomo.campaign.spec import load_campaign
 from quadftc_pyomo.campaign.worker import run_case
+from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "campaigns" / "tiny.yaml"
@@ -37,7 +38,7 @@ def test_a_killed_worker_is_one_failed_row_and_the_rest_complete(tmp_path):
             os.kill(pid, signal.SIGKILL)  # mid-case: the worker holds this case
             killed.append(pid)
 
-    run = run_campaign(c, tmp_path, workers=2, on_start=on_start)
+    run = run_campaign(c, tmp_path, workers=1, on_start=on_start)  # 2 interpreters: 1 replaced
     assert killed
     assert len(run.rows) == len(cases)
     bad = run.rows[run.rows["outcome"] == "error"]
@@ -66,9 +67,10 @@ def test_a_case_gives_the_summary_of_the_same_scenario_through_run(tmp_path):
                                          for m in ("healthy", "fault"))
 
 
-@pytest.mark.slow
+@pytest.mark.extras
 def test_pool_and_dask_local_cluster_give_identical_rows(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     c = load_campaign(TINY)
     pool = run_campaign(c, tmp_path / "pool", workers=2)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
@@ -105,15 +107,11 @@ def test_ctrl_c_keeps_finished_rows_and_a_rerun_finishes_the_campaign(tmp_path):
 
 def test_rerun_one_case_by_its_hash_into_a_full_run_folder(tmp_path):
     case = expand(load_campaign(TINY))[0]
-    res = subprocess.run([sys.executable, "-m", "quadftc_pyomo", "campaign", str(TINY),
-                          "--rerun", case.hash[:8], "--out", str(tmp_path / "one")],
-                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    res = run_cli("campaign", TINY, "--rerun", case.hash[:8], "--out", tmp_path / "one")
     assert res.returncode == 0, res.stderr
     for name in ("log.csv", "fdi.csv", "summary.json", "config.yaml"):
         assert (tmp_path / "one" / name).exists()
     s = json.loads((tmp_path / "one" / "summary.json").read_text())
     assert s["faults"][0]["rotor"] == case.scenario["faults"][0]["rotor"]
-    bad = subprocess.run([sys.executable, "-m", "quadftc_pyomo", "campaign", str(TINY),
-                          "--rerun", "ffffffffffff", "--out", str(tmp_path / "two")],
-                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    bad = run_cli("campaign", TINY, "--rerun", "ffffffffffff", "--out", tmp_path / "two")
     assert bad.returncode == 2 and "no case" in bad.stderr

@@ -1,8 +1,6 @@
-"""`python -m quadftc_pyomo run`: bad input, output files, atomic writes."""
+"""`python -m quadftc_pyomo run` (in this process): bad input, output files, atomic writes."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
@@ -11,15 +9,9 @@ import pytest
 from quadftc_pyomo.atomic import atomic_write_text
 from quadftc_pyomo.scenario import load_scenario
 from quadftc_pyomo.simulation import LOG_COLUMNS
+from tests.conftest import run_cli as _cli
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def _cli(*args, cwd=ROOT):
-    return subprocess.run(
-        [sys.executable, "-m", "quadftc_pyomo", *args],
-        capture_output=True, text=True, cwd=cwd, timeout=300,
-    )
 
 
 def _plotted_share(png: Path) -> float:
@@ -53,14 +45,14 @@ def test_run_on_a_missing_file_exits_2(tmp_path):
 
 
 def test_run_bad_duration_override_exits_2(tmp_path):
-    res = _cli("run", "scenarios/nominal.yaml", "--duration", "-1", "--out", str(tmp_path))
+    res = _cli("run", ROOT / "scenarios/nominal.yaml", "--duration", "-1", "--out", str(tmp_path))
     assert res.returncode == 2 and "duration" in res.stderr
     assert "Traceback" not in res.stderr
 
 
 def test_run_writes_every_output_file(tmp_path):
     out = tmp_path / "run"
-    res = _cli("run", "scenarios/alpha_change.yaml", "--duration", "0.3", "--out", str(out))
+    res = _cli("run", ROOT / "scenarios/alpha_change.yaml", "--duration", "0.3", "--out", str(out))
     assert res.returncode == 0, res.stderr
     assert "completed" in res.stdout
     log = pd.read_csv(out / "log.csv")

@@ -17,7 +17,6 @@ import pytest
 from quadftc_pyomo.config import FaultEvent
 from quadftc_pyomo.params import QuadParams
 from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.simulation import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 P = QuadParams()
@@ -25,10 +24,10 @@ T_FAULT, ROTOR, ALPHA = 0.1, 2, 0.55
 
 
 @pytest.fixture
-def log():  # per test: mutmut maps a function to the tests that run it
+def log(flights):  # the session's flight; flown per test under --fresh-flights (make mutants)
     sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
     sc = replace(sc, faults=(FaultEvent(t=T_FAULT, rotor=ROTOR, alpha=ALPHA),))
-    res = simulate(sc, duration=0.25)
+    res = flights.get(sc, duration=0.25)
     assert res.outcome.value == "completed"
     return res.log
 

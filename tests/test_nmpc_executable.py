@@ -39,9 +39,10 @@ def test_rebuild_uses_the_executable_and_agrees_with_persistent(ipopt_on_path):
     assert "3.14" in rb.info["ipopt_version"]
     ps = make_solver("persistent", P, build_healthy_model(P, healthy_nmpc_defaults()),
                      IpoptSettings())
-    _agree([ps, rb], np.random.default_rng(7), n_cases=2)
+    _agree([ps, rb], np.random.default_rng(7), n_cases=1)  # each solve starts an interpreter
 
 
+@pytest.mark.slow
 def test_executable_route_fault_model(ipopt_on_path):
     rb = make_solver("rebuild", P, build_fault_model(P, fault_nmpc_defaults(), 4),
                      IpoptSettings())

@@ -1,7 +1,9 @@
-"""A run is whole or clearly not: stops, output folders, outcomes (issue 9).
+"""A run is whole or clearly not: stops, output folders, outcomes.
 
-Subprocess tests send real signals to ``python -m quadftc_pyomo run``; the
-in-process ones check the same rules through :func:`quadftc_pyomo.runner.run`.
+One test sends a real signal from outside to ``python -m quadftc_pyomo run``, paused
+at a known step by ``tests.support.paused_run``; the others send signals to this
+process at a chosen step, run the command line in this process, or check the same
+rules through :func:`quadftc_pyomo.runner.run`.
 """
 
 import contextlib
@@ -16,7 +18,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -32,6 +33,7 @@ from quadftc_pyomo.run_folder import OutputError
 from quadftc_pyomo.runner import WriteError, run
 from quadftc_pyomo.scenario import dump_scenario, load_scenario
 from quadftc_pyomo.simulation import simulate
+from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 NOMINAL = ROOT / "scenarios" / "nominal.yaml"
@@ -52,55 +54,98 @@ def _long_scenario(tmp_path: Path, duration: float = 30.0) -> Path:
     return path
 
 
-def _start(scenario: Path, out: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([PY, "-m", "quadftc_pyomo", "run", str(scenario), "--out", str(out),
-                             "--no-figures", "--quiet", *extra], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _paused(scenario: Path, out: Path, step: int, *extra: str) -> subprocess.Popen:
+    """``python -m quadftc_pyomo run`` in a real process, paused at plant step ``step``."""
+    proc = subprocess.Popen([PY, "-m", "tests.support.paused_run", str(step), "run", str(scenario),
+                             "--out", str(out), "--no-figures", "--quiet", *extra], cwd=ROOT,
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)  # fmt: skip
+    line = proc.stdout.readline()
+    assert line.strip() == f"paused at step {step}", (line, proc.communicate())
+    return proc
 
 
-def _wait_running(out: Path, proc: subprocess.Popen, timeout: float = 60.0) -> None:
-    """Until the run holds its lock and has started flying (its staging folder exists)."""
-    t0 = time.monotonic()
-    while not list(out.parent.glob(f".{out.name}.staging-*")):
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - t0 < timeout
-        time.sleep(0.05)
+def _signal_at_step(sig: int, step: int):
+    """A ``ClosedLoop.step`` that sends ``sig`` to this process at plant step ``step``."""
+    from quadftc_pyomo import simulation
+
+    real = simulation.ClosedLoop.step
+
+    def step_fn(self, n):
+        if n == step:
+            os.kill(os.getpid(), sig)
+        return real(self, n)
+
+    return step_fn
 
 
 # ------------------------------------------------------------------ stops
+def test_a_signal_from_outside_ends_a_real_run_marked_interrupted_and_holds_the_lock(tmp_path):
+    # the one contract that needs a real process: SIGTERM sent by another process to
+    # `python -m quadftc_pyomo run`, at a random step inside the flight; while it is
+    # paused there, a second run into the same folder is refused at once
+    scenario = _long_scenario(tmp_path)
+    out = tmp_path / "shared"
+    step = random.Random(15).randrange(100, 2000)
+    proc = _paused(scenario, out, step)
+    try:
+        second = run_cli("run", scenario, "--out", out, "--quiet")
+        assert second.returncode == 2
+        lines = second.stderr.strip().splitlines()
+        assert len(lines) == 1 and "another run is writing" in lines[0]
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate("\n", timeout=120)
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err and "interrupted" in err
+    s = _strict(out / "summary.json")
+    assert s["outcome"] == "interrupted" and s["scenario"] == "long"
+    assert s["t_end_s"] == pytest.approx(step / 1000.0, abs=0.011)
+    assert s["nmpc"]["healthy"]["solver_failures"] == 0  # never counted as a failure
+    assert (out / "log.csv").read_text().count("\n") == 1 + s["nmpc"]["healthy"]["n"]
+
+
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_signal_at_random_points_ends_the_run_marked_interrupted(tmp_path, sig, code):
+def test_signal_at_random_steps_ends_the_run_marked_interrupted(tmp_path, monkeypatch, sig, code):
+    from quadftc_pyomo import simulation
+
     scenario = _long_scenario(tmp_path)
     rng = random.Random(sig)
     for k in range(2):
+        step = rng.randrange(1, 400)
+        monkeypatch.setattr(simulation.ClosedLoop, "step", _signal_at_step(sig, step))
         out = tmp_path / f"out{k}"
-        proc = _start(scenario, out)
-        _wait_running(out, proc)
-        time.sleep(1.0 + rng.uniform(0.0, 1.5))  # after model building, inside the flight
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
-        assert proc.returncode == code, err
-        assert "Traceback" not in err and "interrupted" in err
+        res = run_cli("run", scenario, "--out", out, "--no-figures", "--quiet")
+        assert res.returncode == code, res.stderr
+        assert "Traceback" not in res.stderr and "interrupted" in res.stderr
         s = _strict(out / "summary.json")
         assert s["outcome"] == "interrupted" and s["t_end_s"] < 30.0
+        assert s["t_end_s"] <= step / 1000.0 + 1e-9  # stopped at the step it came in
         # an interrupt is never counted as a solver failure
         assert s["nmpc"]["healthy"]["solver_failures"] == 0
         assert (out / "log.csv").read_text().count("\n") == 1 + s["nmpc"]["healthy"]["n"]
+        monkeypatch.undo()
 
 
-def test_a_second_signal_while_writing_destroys_nothing(tmp_path):
+def test_a_second_signal_while_writing_destroys_nothing(tmp_path, monkeypatch):
+    import quadftc_pyomo.runner as runner_mod
+    from quadftc_pyomo import simulation
+
     scenario = _long_scenario(tmp_path, duration=60.0)
     out = tmp_path / "out"
-    proc = _start(scenario, out)
-    _wait_running(out, proc)
-    time.sleep(1.5)
-    proc.send_signal(signal.SIGINT)
-    for _ in range(5):  # more Ctrl-C's while it stops and writes
-        time.sleep(0.02)
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    monkeypatch.setattr(simulation.ClosedLoop, "step", _signal_at_step(signal.SIGINT, 150))
+    real_write = runner_mod.atomic_write_text
+    sent = []
+
+    def write_under_fire(*args, **kwargs):  # more Ctrl-C's while it stops and writes
+        os.kill(os.getpid(), signal.SIGINT)
+        sent.append(args[0])
+        return real_write(*args, **kwargs)
+
+    monkeypatch.setattr(runner_mod, "atomic_write_text", write_under_fire)
+    res = run_cli("run", scenario, "--out", out, "--no-figures", "--quiet")
+    assert res.returncode == 130, res.stderr
+    assert len(sent) >= 2  # signals did arrive during the writing
     s = _strict(out / "summary.json")
     assert s["outcome"] == "interrupted"
     for name in ("log.csv", "fdi.csv", "config.yaml", "manifest.json"):
@@ -120,7 +165,6 @@ def test_a_signal_inside_ipopt_cuts_the_solve_and_is_not_lost():
     with stops.StopGuard():
         stops.arm()
         timer.start()
-        t0 = time.perf_counter()
         statuses = []
         with pytest.raises(stops.StopRequested) as info:
             for _ in range(200):  # each solve stops at max_iter or the signal
@@ -128,7 +172,7 @@ def test_a_signal_inside_ipopt_cuts_the_solve_and_is_not_lost():
                 statuses.append(solver.stats()["return_status"])
                 stops.check()
         assert info.value.signum == signal.SIGINT
-        assert time.perf_counter() - t0 < 20.0
+        assert len(statuses) < 200  # the signal ended the loop, not its count
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
@@ -146,37 +190,23 @@ def test_stop_during_a_run_is_an_interrupt_not_a_failure():
 
 
 # ------------------------------------------------------------------ run folders
-def test_two_runs_cannot_share_a_folder(tmp_path):
-    scenario = _long_scenario(tmp_path)
-    out = tmp_path / "shared"
-    first = _start(scenario, out)
-    try:
-        _wait_running(out, first)
-        second = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(scenario), "--out",
-                                 str(out), "--quiet"], cwd=ROOT, capture_output=True, text=True,
-                                timeout=60)
-        assert second.returncode == 2
-        lines = second.stderr.strip().splitlines()
-        assert len(lines) == 1 and "another run is writing" in lines[0]
-    finally:
-        first.send_signal(signal.SIGINT)
-        first.communicate(timeout=60)
-    assert _strict(out / "summary.json")["scenario"] == "long"
-
-
 @pytest.mark.parametrize("case", ["file", "under_file", "foreign", "empty_string"])
-def test_unusable_out_is_refused_before_simulating(tmp_path, case):
+def test_unusable_out_is_refused_before_simulating(tmp_path, monkeypatch, case):
     target = {"file": tmp_path / "f.txt", "under_file": tmp_path / "f.txt" / "sub",
               "foreign": tmp_path / "mine", "empty_string": ""}[case]
     (tmp_path / "f.txt").write_text("keep me")
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "thesis.tex").write_text("keep me too")
-    t0 = time.perf_counter()
-    proc = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(NOMINAL), "--out", str(target),
-                           "--quiet"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    from quadftc_pyomo import simulation
+
+    def no_flight(self):
+        raise AssertionError("flew before checking the output folder")
+
+    monkeypatch.setattr(simulation.ClosedLoop, "run", no_flight)  # refused before the flight
+    monkeypatch.chdir(tmp_path)
+    proc = run_cli("run", NOMINAL, "--out", target, "--quiet")
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    assert time.perf_counter() - t0 < 15.0  # refused at once, not after the flight
     assert (tmp_path / "f.txt").read_text() == "keep me"
     assert (tmp_path / "mine" / "thesis.tex").read_text() == "keep me too"
     assert not list(tmp_path.glob(".*staging*"))
@@ -257,9 +287,7 @@ def test_full_small_disk_keeps_the_data_and_warns_for_the_figures(tmp_path, monk
 def test_real_full_filesystem_gives_one_line_and_keeps_what_was_written(tmp_path):
     with _tmpfs(tmp_path / "small", "size=3200k") as small:
         (small / "ballast").write_bytes(b"\0" * 200_000)  # leave less than the figures need
-        proc = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(NOMINAL), "--out",
-                               str(small / "out"), "--duration", "0.5", "--quiet"], cwd=ROOT,
-                              capture_output=True, text=True, timeout=120)
+        proc = run_cli("run", NOMINAL, "--out", small / "out", "--duration", "0.5", "--quiet")
         assert "Traceback" not in proc.stderr
         if proc.returncode == 0:  # the data fitted, a figure did not
             assert "warning: figures not written" in proc.stderr
@@ -308,9 +336,7 @@ def test_degraded_run_exits_4_from_the_command_line(tmp_path):
     ctrl = replace(sc.controller, ipopt=replace(sc.controller.ipopt, max_iter=1))
     path = tmp_path / "bad_solver.yaml"
     dump_scenario(replace(sc, name="bad_solver", duration=0.2, controller=ctrl), path)
-    proc = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(path), "--out",
-                           str(tmp_path / "o"), "--no-figures", "--quiet"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = run_cli("run", path, "--out", tmp_path / "o", "--no-figures", "--quiet")
     assert proc.returncode == 4, proc.stderr
     s = _strict(tmp_path / "o" / "summary.json")
     assert s["outcome"] == "degraded" and "fell back" in s["outcome_detail"]
@@ -346,8 +372,8 @@ def test_controller_turns_a_solve_cut_short_by_a_signal_into_a_stop(monkeypatch)
     def cut_short(*args, **kwargs):
         try:
             os.kill(os.getpid(), signal.SIGINT)
-            for _ in range(1000):  # the handler runs between these bytecodes
-                time.sleep(0.001)
+            for _ in range(100_000):  # the handler runs between these bytecodes
+                pass
         except stops.StopRequested:
             pass
         return real(*args, **kwargs)
@@ -361,9 +387,7 @@ def test_controller_turns_a_solve_cut_short_by_a_signal_into_a_stop(monkeypatch)
 
 
 def test_duration_override_shorter_than_a_control_step_is_refused(tmp_path):
-    proc = subprocess.run([PY, "-m", "quadftc_pyomo", "run", str(NOMINAL), "--duration", "0.001",
-                           "--out", str(tmp_path / "o")], cwd=ROOT, capture_output=True,
-                          text=True, timeout=60)
+    proc = run_cli("run", NOMINAL, "--duration", "0.001", "--out", tmp_path / "o")
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "error: --duration 0.001: must be at least one attitude period (1 / attitude_hz = "
@@ -376,7 +400,9 @@ def test_a_signal_after_the_run_is_honoured_when_the_guard_is_left():
     with pytest.raises(KeyboardInterrupt):
         with stops.StopGuard():
             os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.05)  # the handler runs: it only notes the signal
+            for _ in range(100_000):  # the handler runs between bytecodes: it only notes it
+                if stops.requested() is not None:
+                    break
             assert stops.requested() == signal.SIGINT
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import subprocess
-import sys
 import textwrap
 from dataclasses import replace
 from pathlib import Path
@@ -352,11 +350,10 @@ def test_unreadable_file_is_a_scenario_error(tmp_path):
 
 
 # ------------------------------------------------------------------- CLI
-def _cli(*paths: os.PathLike) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "quadftc_pyomo", "validate", *map(os.fspath, paths)],
-        cwd=ROOT, capture_output=True, text=True, timeout=60,
-    )
+def _cli(*paths: os.PathLike):
+    from tests.conftest import run_cli
+
+    return run_cli("validate", *paths)
 
 
 def test_cli_validate_good_files():
@@ -471,3 +468,11 @@ def test_derived_nmpc_values_follow_their_keys_under_replace():
     slow = replace(sc, rates=replace(sc.rates, attitude_hz=50.0))
     assert slow.controller.healthy.dt == slow.controller.fault.dt == 0.02
     assert scenario_from_dict(scenario_to_dict(lit)) == lit
+
+
+def test_cli_validate_reports_every_file_and_fails_if_one_is_bad(tmp_path):
+    bad = _bad_path(tmp_path, next(b for b in BAD if b[0] == "typo_key")[1])
+    res = _cli(SCENARIOS[0], bad, SCENARIOS[1])
+    assert res.returncode == 2
+    assert res.stdout.count(": ok (") == 2  # the files after the bad one are checked too
+    assert res.stderr.count("\n") == 1 and os.fspath(bad) in res.stderr

@@ -19,7 +19,7 @@ from .planting import Mutant, planted
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@dataclass
+@dataclass(eq=False)  # hashable: pluggy keeps plugins in sets
 class _Recorder:
     failed: list[str] = field(default_factory=list)
     passed: int = 0

@@ -13,6 +13,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+REPO_ROOT = Path(__file__).resolve().parent.parent
+"""The repository: ``docs/``, ``results/``, ``scenarios/`` (an editable install)."""
+
 FILE_MODE = 0o644  # mkstemp creates 0600; results are for everyone to read
 
 

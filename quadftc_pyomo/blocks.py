@@ -15,6 +15,8 @@ import inspect
 import sys
 from pathlib import Path
 
+from .atomic import REPO_ROOT
+
 BLOCKS: tuple[tuple[str, str, str], ...] = (
     # (figure, block as the paper draws or names it, implementing object)
     ("Fig. 1", "reference trajectory xi_r", "quadftc_pyomo.trajectory:Trajectory"),
@@ -50,7 +52,7 @@ BLOCKS: tuple[tuple[str, str, str], ...] = (
 )
 """Every block of Figs. 1 and 2 with the object implementing it (``module:qualname``)."""
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO_ROOT
 OUT = ROOT / "docs" / "blocks.md"
 
 

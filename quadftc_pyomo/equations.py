@@ -19,6 +19,8 @@ import tokenize
 from collections import defaultdict
 from pathlib import Path
 
+from .atomic import REPO_ROOT
+
 TITLES = {
     "1a": "translation kinematics", "1b": "translation dynamics", "2": "R_3, 3rd column of R",
     "3a": "Euler-angle kinematics", "3b": "rotation dynamics", "4": "W(eta)",
@@ -156,7 +158,7 @@ def render(root: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    root = Path(__file__).resolve().parent.parent
+    root = REPO_ROOT
     from .docgen import write_or_check
 
     return write_or_check(root / "docs" / "equations.md", render(root), argv,

@@ -14,9 +14,9 @@ from __future__ import annotations
 import re
 import sys
 from dataclasses import MISSING
-from pathlib import Path
 from typing import Any
 
+from .atomic import REPO_ROOT
 from .config import MAX_DURATION
 from .scenario import MAX_FILE_BYTES, RUN_COSTS, SCHEMA
 from .schema import Number, Row, walk
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     from .docgen import write_or_check
 
-    target = Path(__file__).resolve().parent.parent / "docs" / "scenario.md"
+    target = REPO_ROOT / "docs" / "scenario.md"
     return write_or_check(target, render(target.read_text(encoding="utf-8")), argv, "make docs")
 
 

@@ -13,10 +13,11 @@ import sys
 import time
 from pathlib import Path
 
+from ..atomic import REPO_ROOT
 from ..errors import UserError
 from ..stops import exits_on_stop
 
-ROOT = Path(__file__).resolve().parent.parent.parent
+ROOT = REPO_ROOT
 PARTS = ("family", "choices", "cost", "roc")
 
 

@@ -16,6 +16,7 @@ fault events), run by ``make sweeps`` into ``results/sweeps/<name>/``:
 
 from __future__ import annotations
 
+from ..atomic import REPO_ROOT
 from ..campaign.spec import campaign_from_dict
 from ..family import Member, members, trajectory_axis
 from ..paper import ALPHA, DETECTION_DELAY_S, STUCK_ROTOR
@@ -49,11 +50,10 @@ DEFAULTS = {"beta": 0.01, "q_dtau": "q0.1", "fdi_hz": 1000.0, "cost_reading": "d
 
 def base_scenario() -> dict:
     """``scenarios/alpha_change.yaml`` resolved, every default written out."""
-    from pathlib import Path
 
     from ..scenario import load_scenario, scenario_to_dict
 
-    root = Path(__file__).resolve().parent.parent.parent
+    root = REPO_ROOT
     return scenario_to_dict(load_scenario(root / "scenarios" / "alpha_change.yaml"))
 
 

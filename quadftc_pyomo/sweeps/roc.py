@@ -32,6 +32,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
+from ..atomic import REPO_ROOT
 from ..fdi import isolate, threshold
 from ..paper import DETECTION_DELAY_S, STUCK_ROTOR
 
@@ -311,7 +312,7 @@ def write_roc(out, workers: int = 2) -> pd.DataFrame:
     from ..atomic import atomic_write_text
     from ..scenario import load_scenario
 
-    root = Path(__file__).resolve().parent.parent.parent
+    root = REPO_ROOT
     df = run_roc(load_scenario(root / "scenarios" / "alpha_change.yaml"), workers)
     atomic_write_text(Path(out) / "fdi_roc.csv", df.to_csv(index=False, lineterminator="\n"))
     return write_roc_tables(out)

@@ -49,9 +49,9 @@ validate: $(STAMP)
 	$(PY) -m quadftc_pyomo validate scenarios/*.yaml scenarios/extensions/*.yaml
 
 docs: $(STAMP)
-	$(PY) -m quadftc_pyomo.scenario_doc
-	$(PY) -m quadftc_pyomo.blocks
-	$(PY) -m quadftc_pyomo.equations
+	$(PY) -m quadftc_pyomo.docgen.scenario_doc
+	$(PY) -m quadftc_pyomo.docgen.blocks
+	$(PY) -m quadftc_pyomo.docgen.equations
 
 diagnose: $(STAMP)
 	$(PY) -m quadftc_pyomo diagnose
@@ -78,10 +78,10 @@ campaign: $(STAMP)
 # issue 11 (docs/claims.md): campaigns resume; make reproduce reads results/sweeps/holds.json
 .PHONY: sweeps
 sweeps: $(STAMP)
-	$(PY) -m quadftc_pyomo.sweeps --out results --workers 2
+	$(PY) -m quadftc_pyomo.studies.sweeps --out results --workers 2
 
 real-motors: $(STAMP)
-	$(PY) -m quadftc_pyomo.real_motors --out results
+	$(PY) -m quadftc_pyomo.studies.real_motors --out results
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -9,11 +9,11 @@ a feedback-linearisation position controller (17), attitude NMPCs in Pyomo
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "FaultTolerantController": "ftc",
-    "Measurement": "sensors",
-    "QuadParams": "params",
-    "load_scenario": "scenario",
-    "simulate": "simulation",
+    "FaultTolerantController": "control.ftc",
+    "Measurement": "physics.sensors",
+    "QuadParams": "physics.params",
+    "load_scenario": "spec.scenario",
+    "simulate": "loop.simulation",
     "run": "runner",
 }
 """Public names, imported on first use (``import quadftc_pyomo`` stays light)."""

@@ -17,8 +17,8 @@ from .stops import StopRequested
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     """Check every file; one line each (ok on stdout, the error on stderr); 2 if any is bad."""
-    from .scenario import load_scenario
-    from .schema import printable
+    from .spec.scenario import load_scenario
+    from .spec.schema import printable
 
     code = 0
     for path in args.files:
@@ -40,19 +40,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
-    from .nmpc.diagnose import diagnose_cli
+    from .control.nmpc.diagnose import diagnose_cli
 
     return diagnose_cli(args)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import bench_cli
+    from .studies.bench import bench_cli
 
     return bench_cli(args)
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .campaign.command import campaign_cli
+    from .studies.campaign.command import campaign_cli
 
     return campaign_cli(args)
 
@@ -96,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("campaign", help="run a fault campaign (docs/campaign.md)")
-    from .campaign.command import add_arguments
+    from .studies.campaign.command import add_arguments
 
     add_arguments(p)
     p.set_defaults(func=_cmd_campaign)
@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except UserError as exc:
-        from .schema import printable
+        from .spec.schema import printable
 
         print(f"error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever it names
         return exc.exit_code

@@ -3,8 +3,8 @@
 Every comparison with the paper (claims, summaries, benchmark, studies) imports
 these names; no module repeats the numbers. Section numbers refer to
 ``shared/paper/hierarchical-ftc-quadcopter-stuck-rotor.md``. The vehicle's
-constants (Sec. 4) are in :mod:`quadftc_pyomo.params`; Table 2's NMPC settings are
-the defaults of :mod:`quadftc_pyomo.config`.
+constants (Sec. 4) are in :mod:`quadftc_pyomo.physics.params`; Table 2's NMPC settings are
+the defaults of :mod:`quadftc_pyomo.spec.config`.
 """
 
 from __future__ import annotations

@@ -4,13 +4,13 @@ Runs ``scenarios/alpha_change.yaml`` on the persistent path (and once more on
 the rebuild path, the paper's way, for the timing claims), plus the other
 scenario files for the "various fault events" claims, and every scenario
 with a fault once more with the FL inversion at the attitude rate (D14), and the
-gyro-noise study of :mod:`quadftc_pyomo.noise_study`, then writes
+gyro-noise study of :mod:`quadftc_pyomo.studies.noise_study`, then writes
 ``results/claims.csv`` and ``results/claims.md`` and regenerates
 ``docs/equations.md``. Every number comes from the runs' ``summary.json`` and,
-for C9 and C10, from checks of their logs (:mod:`quadftc_pyomo.sweeps.checks`,
+for C9 and C10, from checks of their logs (:mod:`quadftc_pyomo.studies.sweeps.checks`,
 written to ``results/claim_checks.json``); the "holds when" column and the
 shares are read from ``results/sweeps/holds.json`` (``make sweeps``, committed).
-The claims themselves are in :mod:`quadftc_pyomo.claims`.
+The claims themselves are in :mod:`quadftc_pyomo.studies.claims.checks`.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from .claims import claims_csv, claims_markdown, paper_claims
 from .errors import UserError
 from .stops import exits_on_stop
+from .studies.claims.checks import claims_csv, claims_markdown, paper_claims
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -43,8 +43,8 @@ def _solver_line(summary: dict) -> str:
 
 
 def log_checks(res) -> dict:
-    """C9 and C10 checks of one run's log (:mod:`quadftc_pyomo.sweeps.checks`)."""
-    from .sweeps.checks import clip_report, yaw_report
+    """C9 and C10 checks of one run's log (:mod:`quadftc_pyomo.studies.sweeps.checks`)."""
+    from .studies.sweeps.checks import clip_report, yaw_report
 
     return {"clip": clip_report(res.log, res.params), "yaw": yaw_report(res.log, res.params)}
 
@@ -56,14 +56,14 @@ def run_all(scen: Path, out: Path, rebuild: bool = True):
     -------
     tuple
         ``(main, rebuild, others, improved, checks)`` as
-        :func:`quadftc_pyomo.claims.paper_claims` takes them: alpha_change on the
+        :func:`quadftc_pyomo.studies.claims.checks.paper_claims` takes them: alpha_change on the
         persistent path, on the rebuild path (None without ``rebuild``), the other
         scenario files and the D14 runs, by name, and :func:`log_checks` of
         alpha_change and the other scenario files, by name.
     """
+    from .loop.simulation import raise_if_interrupted
     from .runner import run as run_one
-    from .scenario import load_scenario
-    from .simulation import raise_if_interrupted
+    from .spec.scenario import load_scenario
 
     def run(*args, **kwargs):  # Ctrl-C ends the whole of make reproduce, not one run
         return raise_if_interrupted(run_one(*args, **kwargs))
@@ -99,10 +99,10 @@ def main(argv: list[str] | None = None) -> int:
     import json
 
     from .atomic import atomic_write_text
-    from .equations import main as equations_main
-    from .noise_study import clean_limits, write_study
-    from .scenario import load_scenario
-    from .sweeps.holds import load_holds
+    from .docgen.equations import main as equations_main
+    from .spec.scenario import load_scenario
+    from .studies.noise_study import clean_limits, write_study
+    from .studies.sweeps.holds import load_holds
 
     ap = argparse.ArgumentParser(prog="python -m quadftc_pyomo.reproduce")
     ap.add_argument("--out", default="results")

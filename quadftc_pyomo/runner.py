@@ -9,7 +9,7 @@ Output folder (default ``results/<scenario name>/``, rules in docs/outputs.md):
 * the run's figures (PNG), written after the data files.
 
 The folder is checked and locked before the simulation, written as a
-staging folder and moved into place whole (:mod:`quadftc_pyomo.run_folder`);
+staging folder and moved into place whole (:mod:`quadftc_pyomo.outputs.run_folder`);
 SIGINT and SIGTERM end the run at the next step and the partial results are
 written, marked ``interrupted`` (:mod:`quadftc_pyomo.stops`).
 """
@@ -23,11 +23,11 @@ import sys
 from pathlib import Path
 
 from .atomic import atomic_write_json, atomic_write_text, finite_json
-from .config import Scenario
 from .errors import UserError
-from .outcome import Outcome, exit_code
-from .run_folder import RunFolder, estimate_bytes, is_disk_full
-from .simulation import SimulationResult, simulate
+from .loop.outcome import Outcome, exit_code
+from .loop.simulation import SimulationResult, simulate
+from .outputs.run_folder import RunFolder, estimate_bytes, is_disk_full
+from .spec.config import Scenario
 from .stops import StopGuard
 
 
@@ -90,7 +90,7 @@ def strict_summary(result: SimulationResult) -> dict:
 
 def write_data(result: SimulationResult, out: Path) -> list[Path]:
     """The data files of a run (no figures) into the existing folder ``out``."""
-    from .scenario import dump_scenario
+    from .spec.scenario import dump_scenario
 
     files = []
     for name, frame in (("log.csv", result.log), ("fdi.csv", result.fdi_log)):
@@ -109,7 +109,7 @@ def write_figures(result: SimulationResult, out: Path) -> tuple[list[Path], list
     if not len(result.log):
         return [], []
     try:
-        from .figures import run_figures
+        from .outputs.figures import run_figures
 
         return run_figures(result.log, result.fdi_log, result.summary, out), []
     except Exception as exc:  # optional output: report and keep the data files
@@ -161,7 +161,7 @@ def run(
         A scenario YAML file or an already loaded :class:`Scenario`.
     out : path, optional
         Output folder; nothing is written when omitted. Checked and locked
-        before the simulation (:class:`~quadftc_pyomo.run_folder.RunFolder`).
+        before the simulation (:class:`~quadftc_pyomo.outputs.run_folder.RunFolder`).
     solver : {"persistent", "rebuild", "sqp", "rti"}, optional
         NMPC solve path; default the scenario's.
     duration : float, optional
@@ -186,7 +186,7 @@ def run(
         Bad scenario, duration or output folder (before simulating), or results
         that could not be written (:class:`WriteError`).
     """
-    from .scenario import load_scenario
+    from .spec.scenario import load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     _check_duration(sc, duration)
@@ -214,7 +214,7 @@ def _check_duration(sc: Scenario, duration: float | None) -> None:
     """UserError for a ``--duration`` override out of range or beyond a run's cost bounds."""
     from dataclasses import replace
 
-    from .scenario import MAX_DURATION, check_run_cost
+    from .spec.scenario import MAX_DURATION, check_run_cost
 
     if duration is None:
         return
@@ -272,7 +272,7 @@ def report(result: SimulationResult) -> None:
 
 def run_cli(args) -> int:
     """``python -m quadftc_pyomo run SCENARIO [--out DIR] [--solver ...] [--force]``."""
-    from .scenario import load_scenario
+    from .spec.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
     out = Path("results") / sc.name if args.out is None else args.out

@@ -42,8 +42,8 @@ class Flights:
 
     def get(self, scenario, duration: float | None = None, **kwargs):
         """``simulate(scenario, duration, **kwargs)``, once per distinct input."""
-        from quadftc_pyomo.scenario import scenario_to_dict
-        from quadftc_pyomo.simulation import simulate
+        from quadftc_pyomo.loop.simulation import simulate
+        from quadftc_pyomo.spec.scenario import scenario_to_dict
 
         key = json.dumps([scenario_to_dict(scenario), duration, sorted(kwargs.items())],
                          sort_keys=True, default=repr)  # fmt: skip

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.params import FaultAllocation, QuadParams
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
 
 P = QuadParams()
 RNG = np.random.default_rng(20261213)

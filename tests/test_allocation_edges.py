@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
-from quadftc_pyomo import allocation as al
+from quadftc_pyomo.control import allocation as al
 
 BOX = (np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), np.full(4, 0.1))
 HALF_PLANE = (np.array([[1.0, 1.0]]), np.array([1.0]))  # x + y <= 1

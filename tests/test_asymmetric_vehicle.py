@@ -12,12 +12,12 @@ import numpy as np
 import pyomo.environ as pyo
 import pytest
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.config import NMPCSettings
-from quadftc_pyomo.fdi import FDI, W_FDI, normalisation
-from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model, euler_step
-from quadftc_pyomo.params import FaultAllocation, QuadParams
-from quadftc_pyomo.plant import Plant, dynamics, rk4_step
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.fdi import FDI, W_FDI, normalisation
+from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model, euler_step
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.physics.plant import Plant, dynamics, rk4_step
+from quadftc_pyomo.spec.config import NMPCSettings
 
 from .support import paper_model as pm
 

@@ -22,8 +22,8 @@ import pytest
 import yaml
 
 from quadftc_pyomo import cli
-from quadftc_pyomo.scenario import MAX_FILE_BYTES, SCHEMA
-from quadftc_pyomo.schema import (
+from quadftc_pyomo.spec.scenario import MAX_FILE_BYTES, SCHEMA
+from quadftc_pyomo.spec.schema import (
     Integer,
     Items,
     Number,
@@ -33,7 +33,7 @@ from quadftc_pyomo.schema import (
     Variant,
     printable,
 )
-from quadftc_pyomo.schema.yaml12 import MAX_DEPTH
+from quadftc_pyomo.spec.schema.yaml12 import MAX_DEPTH
 
 ROOT = Path(__file__).resolve().parents[1]
 PLACE = "XBADX"  # replaced by the raw YAML of the bad value

@@ -26,15 +26,16 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from quadftc_pyomo import cli, config
-from quadftc_pyomo.scenario import (
+from quadftc_pyomo import cli
+from quadftc_pyomo.spec import config
+from quadftc_pyomo.spec.scenario import (
     SCHEMA,
     dump_scenario,
     load_scenario,
     scenario_from_dict,
     scenario_to_dict,
 )
-from quadftc_pyomo.schema import walk, yaml12
+from quadftc_pyomo.spec.schema import walk, yaml12
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = scenario_to_dict(load_scenario(ROOT / "scenarios" / "alpha_change.yaml"))

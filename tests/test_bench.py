@@ -15,20 +15,20 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.bench import report as rp
-from quadftc_pyomo.bench.direct_casadi import DirectNMPC, _shift
-from quadftc_pyomo.bench.interface import PathSpec, SolvePath, StepOutcome
-from quadftc_pyomo.bench.paths import FLOOR, PATH_NAMES, make_path
-from quadftc_pyomo.bench.replay import Record, replay
-from quadftc_pyomo.bench.sequence import problems_from_log, random_problems, split
-from quadftc_pyomo.config import (
+from quadftc_pyomo.control.nmpc import AttitudeController
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import (
     ControllerSettings,
     IpoptSettings,
     fault_nmpc_defaults,
     healthy_nmpc_defaults,
 )
-from quadftc_pyomo.nmpc import AttitudeController
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.studies.bench import report as rp
+from quadftc_pyomo.studies.bench.direct_casadi import DirectNMPC, _shift
+from quadftc_pyomo.studies.bench.interface import PathSpec, SolvePath, StepOutcome
+from quadftc_pyomo.studies.bench.paths import FLOOR, PATH_NAMES, make_path
+from quadftc_pyomo.studies.bench.replay import Record, replay
+from quadftc_pyomo.studies.bench.sequence import problems_from_log, random_problems, split
 
 from .support import ipopt_exe
 from .support.attitude_loop import problems_of_run, simulate_attitude
@@ -255,7 +255,7 @@ def test_problems_from_log_previous_torque():
 
 # ------------------------------------------------------------------ the quick benchmark
 def _quick(tmp_path):
-    from quadftc_pyomo.bench import bench_cli
+    from quadftc_pyomo.studies.bench import bench_cli
 
     args = argparse.Namespace(scenario="scenarios/alpha_change.yaml", out=str(tmp_path),
                               quick=True)  # fmt: skip
@@ -316,7 +316,7 @@ def test_quick_benchmark_reports_in_loop_times(quick_table):
 
 
 def test_quick_benchmark_without_dompc(tmp_path, monkeypatch, quick_table):
-    import quadftc_pyomo.bench.dompc_nlp as dn
+    import quadftc_pyomo.studies.bench.dompc_nlp as dn
 
     if dn.dompc_version() is None:  # not installed: the module's run is already without it
         tmp_path, df = quick_table
@@ -330,7 +330,7 @@ def test_quick_benchmark_without_dompc(tmp_path, monkeypatch, quick_table):
 
 
 def test_loop_split_reports_every_block_and_the_target():
-    from quadftc_pyomo.bench.loop_split import BLOCKS, LOOP_PATHS, loop_split, markdown
+    from quadftc_pyomo.studies.bench.loop_split import BLOCKS, LOOP_PATHS, loop_split, markdown
 
     df = loop_split("scenarios/alpha_change.yaml", rounds=1, duration=0.2)
     assert sorted(df["path"]) == sorted(LOOP_PATHS)

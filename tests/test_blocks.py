@@ -2,7 +2,7 @@
 
 import pytest
 
-from quadftc_pyomo import blocks
+from quadftc_pyomo.docgen import blocks
 
 
 def test_every_block_resolves_to_a_documented_object():
@@ -13,7 +13,8 @@ def test_every_block_resolves_to_a_documented_object():
 
 
 def test_a_removed_object_fails_the_map(monkeypatch):
-    monkeypatch.setattr(blocks, "BLOCKS", (("Fig. 2", "gone", "quadftc_pyomo.fdi:no_such"),))
+    gone = (("Fig. 2", "gone", "quadftc_pyomo.control.fdi:no_such"),)
+    monkeypatch.setattr(blocks, "BLOCKS", gone)
     with pytest.raises(AttributeError):
         blocks.render()
 

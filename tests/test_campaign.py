@@ -5,10 +5,10 @@ from pathlib import Path
 
 import pytest
 
-from quadftc_pyomo.campaign import engine
-from quadftc_pyomo.campaign.cases import case_hash, expand
-from quadftc_pyomo.campaign.spec import CampaignError, campaign_from_dict, load_campaign
-from quadftc_pyomo.campaign.store import Store, read_rows
+from quadftc_pyomo.studies.campaign import engine
+from quadftc_pyomo.studies.campaign.cases import case_hash, expand
+from quadftc_pyomo.studies.campaign.spec import CampaignError, campaign_from_dict, load_campaign
+from quadftc_pyomo.studies.campaign.store import Store, read_rows
 
 ROOT = Path(__file__).resolve().parent.parent
 BASE = {"name": "t", "duration": 1.0, "trajectory": {"kind": "paper"}}
@@ -182,8 +182,9 @@ def test_resume_neither_reruns_nor_duplicates_and_redoes_the_interrupted(tmp_pat
 
 
 def _stub_feasibility(monkeypatch):
-    """quadftc_pyomo/feasibility.py with a known answer (tests the plumbing, not the analysis)."""
-    from quadftc_pyomo import feasibility
+    """quadftc_pyomo/studies/feasibility.py with a known answer (tests the plumbing, not the
+    analysis)."""
+    from quadftc_pyomo.studies import feasibility
 
     monkeypatch.setattr(feasibility, "alpha_range", lambda params, traj, rotor, t0, t1:
                         (0.4, 0.8) if rotor == 1 else None)
@@ -194,7 +195,7 @@ def _stub_feasibility(monkeypatch):
 def test_classes_and_disagreements_with_their_causes(monkeypatch):
     import pandas as pd
 
-    from quadftc_pyomo.campaign.analysis import classify, disagreements
+    from quadftc_pyomo.studies.campaign.analysis import classify, disagreements
 
     _stub_feasibility(monkeypatch)
     c = _campaign({"rotor": [1, 2], "alpha": [0.3, 0.6, 0.67], "fault_time": [0.5]})
@@ -222,8 +223,8 @@ def test_classes_and_disagreements_with_their_causes(monkeypatch):
 
 
 def test_timeout_with_a_scheduler_is_refused_not_ignored():
-    from quadftc_pyomo.campaign.engine import _executor
     from quadftc_pyomo.errors import UserError
+    from quadftc_pyomo.studies.campaign.engine import _executor
 
     with pytest.raises(UserError, match="timeout_s applies to the local pool only"):
         _executor(2, "tcp://127.0.0.1:1", 5.0)

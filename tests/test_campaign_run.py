@@ -11,11 +11,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.campaign.cases import expand
-from quadftc_pyomo.campaign.engine import run_campaign
-from quadftc_pyomo.campaign.metrics import TIMING_COLUMNS
-from quadftc_pyomo.campaign.spec import load_campaign
-from quadftc_pyomo.campaign.worker import run_case
+from quadftc_pyomo.studies.campaign.cases import expand
+from quadftc_pyomo.studies.campaign.engine import run_campaign
+from quadftc_pyomo.studies.campaign.metrics import TIMING_COLUMNS
+from quadftc_pyomo.studies.campaign.spec import load_campaign
+from quadftc_pyomo.studies.campaign.worker import run_case
 from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,7 +51,7 @@ def test_a_killed_worker_is_one_failed_row_and_the_rest_complete(tmp_path):
 @pytest.mark.slow
 def test_a_case_gives_the_summary_of_the_same_scenario_through_run(tmp_path):
     from quadftc_pyomo.runner import run
-    from quadftc_pyomo.scenario import scenario_from_dict
+    from quadftc_pyomo.spec.scenario import scenario_from_dict
 
     case = expand(load_campaign(TINY))[2]
     row = run_case(case.scenario)

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.config import ControllerSettings, IpoptSettings
-from quadftc_pyomo.nmpc import AttitudeController
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.nmpc import AttitudeController
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import ControllerSettings, IpoptSettings
 
 P = QuadParams()
 

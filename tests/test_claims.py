@@ -9,8 +9,8 @@ import re
 
 import pytest
 
-from quadftc_pyomo import claims as C
 from quadftc_pyomo.paper import ALPHA, NMPC_FAULT_MEAN_MS, NMPC_HEALTHY_MEAN_MS
+from quadftc_pyomo.studies.claims import checks as C
 
 
 def _event(t, alpha, hold, delay, rotor=4):

@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from quadftc_pyomo.atomic import atomic_write_text
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.simulation import LOG_COLUMNS
+from quadftc_pyomo.loop.simulation import LOG_COLUMNS
+from quadftc_pyomo.spec.scenario import load_scenario
 from tests.conftest import run_cli as _cli
 
 ROOT = Path(__file__).resolve().parent.parent

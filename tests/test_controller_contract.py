@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import ControllerSettings, IpoptSettings
-from quadftc_pyomo.nmpc import AttitudeController, cache
-from quadftc_pyomo.nmpc.model import PITCH_BOUND
-from quadftc_pyomo.nmpc.solvers import FEAS_TOL, SolveResult, SolveTiming
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.rotor_model import RotorModel
+from quadftc_pyomo.control.nmpc import AttitudeController, cache
+from quadftc_pyomo.control.nmpc.model import PITCH_BOUND
+from quadftc_pyomo.control.nmpc.solvers import FEAS_TOL, SolveResult, SolveTiming
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.rotor_model import RotorModel
+from quadftc_pyomo.spec.config import ControllerSettings, IpoptSettings
 
 P = QuadParams()
 T = P.m * P.g

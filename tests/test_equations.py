@@ -2,7 +2,7 @@
 
 import textwrap
 
-from quadftc_pyomo import equations as eq
+from quadftc_pyomo.docgen import equations as eq
 
 
 def _tree(tmp_path, files):
@@ -55,5 +55,5 @@ def test_every_paper_item_has_a_title():
 
 
 def test_committed_equations_md_is_up_to_date():
-    # regenerate with `python -m quadftc_pyomo.equations` (make reproduce does it)
+    # regenerate with `python -m quadftc_pyomo.docgen.equations` (make reproduce does it)
     assert eq.main(["--check"]) == 0

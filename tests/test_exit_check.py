@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo import state as S
-from quadftc_pyomo.outcome import MAX_POS_ERROR, Outcome, exit_check
+from quadftc_pyomo.loop.outcome import MAX_POS_ERROR, Outcome, exit_check
+from quadftc_pyomo.physics import state as S
 
 
 def _at(pos):

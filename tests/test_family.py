@@ -15,8 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import TrajectorySettings
-from quadftc_pyomo.family import (
+from quadftc_pyomo.control.trajectory import hover_equivalent_speeds, make_trajectory
+from quadftc_pyomo.loop.simulation import simulate
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import TrajectorySettings
+from quadftc_pyomo.spec.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+from quadftc_pyomo.studies.family import (
     A_LAT_BOUND,
     ALPHA_1_TOL,
     T_FAULT,
@@ -24,12 +28,8 @@ from quadftc_pyomo.family import (
     a_lat_max,
     parse_label,
 )
-from quadftc_pyomo.feasibility import check_flyable, time_grid
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.scenario import load_scenario, scenario_from_dict, scenario_to_dict
-from quadftc_pyomo.simulation import simulate
-from quadftc_pyomo.sweeps.choices import family_grid
-from quadftc_pyomo.trajectory import hover_equivalent_speeds, make_trajectory
+from quadftc_pyomo.studies.feasibility import check_flyable, time_grid
+from quadftc_pyomo.studies.sweeps.choices import family_grid
 
 P = QuadParams()
 ROOT = Path(__file__).resolve().parent.parent

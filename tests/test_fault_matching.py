@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.summary import _match_faults
+from quadftc_pyomo.outputs.summary import _match_faults
+from quadftc_pyomo.physics.params import QuadParams
 
 P = QuadParams()
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from quadftc_pyomo.fdi import (
+from quadftc_pyomo.control.fdi import (
     FDI,
     W_FDI,
     FDIOutput,
@@ -18,8 +18,8 @@ from quadftc_pyomo.fdi import (
     observe_torque,
     residual,
 )
-from quadftc_pyomo.modes import Mode, ModeManager
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.control.modes import Mode, ModeManager
+from quadftc_pyomo.physics.params import QuadParams
 
 P = QuadParams()
 DT = 1e-3  # [s] Delta_FDI, default = plant step

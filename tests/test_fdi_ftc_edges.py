@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo.fdi import FDI, W_FDI, estimate_stuck_speed_sq, isolate
-from quadftc_pyomo.ftc import FaultTolerantController
-from quadftc_pyomo.modes import ModeManager
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.sensors import Measurement
+from quadftc_pyomo.control.fdi import FDI, W_FDI, estimate_stuck_speed_sq, isolate
+from quadftc_pyomo.control.ftc import FaultTolerantController
+from quadftc_pyomo.control.modes import ModeManager
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.sensors import Measurement
+from quadftc_pyomo.spec.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 P = QuadParams()
@@ -66,7 +66,7 @@ def test_inform_fault_is_only_for_the_oracle():
 def test_finish_closes_only_a_period_that_ends_at_the_last_measurement():
     from dataclasses import replace
 
-    from quadftc_pyomo.config import Rates
+    from quadftc_pyomo.spec.config import Rates
 
     sc = replace(load_scenario(ROOT / "scenarios" / "nominal.yaml"), rates=Rates(fdi_hz=200.0))
     x = None

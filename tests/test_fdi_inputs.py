@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from quadftc_pyomo.fdi import (
+from quadftc_pyomo.control.fdi import (
     FDI,
     W_FDI,
     desired_normalised_torque,
@@ -24,7 +24,7 @@ from quadftc_pyomo.fdi import (
     observe_torque,
     threshold,
 )
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.physics.params import QuadParams
 
 P = QuadParams()
 DT = 1e-3

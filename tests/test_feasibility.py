@@ -12,12 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from quadftc_pyomo import feasibility as fe
-from quadftc_pyomo.config import StepMove, TrajectorySettings
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.plant import dynamics
-from quadftc_pyomo.state import make_state
-from quadftc_pyomo.trajectory import make_trajectory
+from quadftc_pyomo.control.trajectory import make_trajectory
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.plant import dynamics
+from quadftc_pyomo.physics.state import make_state
+from quadftc_pyomo.spec.config import StepMove, TrajectorySettings
+from quadftc_pyomo.studies import feasibility as fe
 
 P = QuadParams()
 HOVER = make_trajectory(TrajectorySettings("hover", {"position": (0.0, 0.0, 1.0)}), 4.0)

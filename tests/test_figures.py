@@ -1,11 +1,12 @@
-"""``python -m quadftc_pyomo.figures DIR`` rebuilds a run's figures from its stored files."""
+"""``python -m quadftc_pyomo.outputs.figures DIR`` rebuilds a run's figures from its stored
+files."""
 
 import json
 import shutil
 from pathlib import Path
 
-from quadftc_pyomo.figures import main
-from quadftc_pyomo.summary import SCHEMA_VERSION
+from quadftc_pyomo.outputs.figures import main
+from quadftc_pyomo.outputs.summary import SCHEMA_VERSION
 
 RUN = Path(__file__).resolve().parent.parent / "results" / "alpha_change"
 

@@ -7,16 +7,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo import state as S
-from quadftc_pyomo.config import FaultEvent, NoiseSettings, Rates
-from quadftc_pyomo.ftc import FaultTolerantController, Schedule
-from quadftc_pyomo.modes import Mode
-from quadftc_pyomo.outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check
-from quadftc_pyomo.params import FaultAllocation, QuadParams
-from quadftc_pyomo.plant import Plant
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.sensors import Measurement, Sensor
-from quadftc_pyomo.simulation import simulate
+from quadftc_pyomo.control.ftc import FaultTolerantController, Schedule
+from quadftc_pyomo.control.modes import Mode
+from quadftc_pyomo.loop.outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check
+from quadftc_pyomo.loop.simulation import simulate
+from quadftc_pyomo.physics import state as S
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.physics.plant import Plant
+from quadftc_pyomo.physics.sensors import Measurement, Sensor
+from quadftc_pyomo.spec.config import FaultEvent, NoiseSettings, Rates
+from quadftc_pyomo.spec.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 P = QuadParams()
@@ -101,7 +101,7 @@ def test_attitude_controller_takes_the_mode():
     fault = att.step(Mode(2, oa), eta, w, ref, T)
     assert fault.mode == "fault" and fault.ok
     # yaw given up: its torque is the prediction (26) of the stuck rotor, whatever psi_r
-    from quadftc_pyomo.allocation import uncontrolled_yaw_torque
+    from quadftc_pyomo.control.allocation import uncontrolled_yaw_torque
 
     fa = FaultAllocation.for_rotor(P, 2)
     assert fault.tau[2] == pytest.approx(uncontrolled_yaw_torque(fa, T, fault.tau[:2], oa),
@@ -159,7 +159,7 @@ def test_a_diverging_run_stops_and_keeps_its_log():
 
 
 def test_cached_solvers_give_the_same_run_and_are_reset_between_users():
-    from quadftc_pyomo.nmpc import cache
+    from quadftc_pyomo.control.nmpc import cache
 
     sc = replace(_nominal(), faults=(FaultEvent(t=0.3, rotor=2, alpha=0.62),))
     cache.clear()

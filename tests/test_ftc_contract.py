@@ -14,14 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo import state as S
-from quadftc_pyomo.config import FaultEvent, Rates
-from quadftc_pyomo.fdi import desired_normalised_torque
-from quadftc_pyomo.ftc import FaultTolerantController
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.rotor_model import RotorModel, RotorPredictor
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.sensors import Measurement
+from quadftc_pyomo.control.fdi import desired_normalised_torque
+from quadftc_pyomo.control.ftc import FaultTolerantController
+from quadftc_pyomo.physics import state as S
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.rotor_model import RotorModel, RotorPredictor
+from quadftc_pyomo.physics.sensors import Measurement
+from quadftc_pyomo.spec.config import FaultEvent, Rates
+from quadftc_pyomo.spec.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 P = QuadParams()

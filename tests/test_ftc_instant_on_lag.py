@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-from quadftc_pyomo.ftc import FaultTolerantController
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.scenario import load_scenario
+from quadftc_pyomo.control.ftc import FaultTolerantController
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

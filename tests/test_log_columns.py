@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import FaultEvent
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.scenario import load_scenario
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import FaultEvent
+from quadftc_pyomo.spec.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 P = QuadParams()

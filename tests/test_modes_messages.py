@@ -14,9 +14,9 @@ import logging
 import numpy as np
 import pytest
 
-from quadftc_pyomo.fdi import FDIOutput
-from quadftc_pyomo.modes import Mode, ModeManager
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.control.fdi import FDIOutput
+from quadftc_pyomo.control.modes import Mode, ModeManager
+from quadftc_pyomo.physics.params import QuadParams
 
 P = QuadParams()
 OA = (0.66 * P.Omega_max) ** 2
@@ -29,7 +29,7 @@ def _sample(t, rotor=None, detected=True):
 
 
 def _messages(caplog):
-    return [r.getMessage() for r in caplog.records if r.name == "quadftc_pyomo.modes"]
+    return [r.getMessage() for r in caplog.records if r.name == "quadftc_pyomo.control.modes"]
 
 
 def test_mode_refusals():
@@ -43,7 +43,7 @@ def test_mode_refusals():
 
 
 def test_unisolated_samples_are_counted_and_logged_once_per_step(caplog):
-    caplog.set_level(logging.INFO, logger="quadftc_pyomo.modes")
+    caplog.set_level(logging.INFO, logger="quadftc_pyomo.control.modes")
     mm = ModeManager(P)
     assert mm.commit(0.0) is None
     assert _messages(caplog) == []  # nothing to say at the first step
@@ -64,7 +64,7 @@ def test_unisolated_samples_are_counted_and_logged_once_per_step(caplog):
 
 
 def test_a_reconfiguration_is_logged_with_its_event_not_the_unisolated_line(caplog):
-    caplog.set_level(logging.INFO, logger="quadftc_pyomo.modes")
+    caplog.set_level(logging.INFO, logger="quadftc_pyomo.control.modes")
     mm = ModeManager(P)
     mm.observe(_sample(0.001))  # unisolated ...
     mm.observe(_sample(0.002, rotor=4))  # ... then isolated before the commit

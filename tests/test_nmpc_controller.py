@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.config import ControllerSettings, IpoptSettings
-from quadftc_pyomo.nmpc import AttitudeCommand, AttitudeController, SolveTiming
-from quadftc_pyomo.nmpc.model import PITCH_BOUND
-from quadftc_pyomo.params import FaultAllocation, QuadParams
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.nmpc import AttitudeCommand, AttitudeController, SolveTiming
+from quadftc_pyomo.control.nmpc.model import PITCH_BOUND
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.spec.config import ControllerSettings, IpoptSettings
 
 from .support.attitude_loop import simulate_attitude
 

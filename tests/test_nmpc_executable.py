@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
-from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.nmpc.solvers import make_solver
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
+from quadftc_pyomo.control.nmpc.solvers import make_solver
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
 
 from .support import ipopt_exe
 from .test_nmpc_solvers import _agree

@@ -12,17 +12,17 @@ import pyomo.environ as pyo
 import pytest
 from idaes.core.util.model_statistics import degrees_of_freedom
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.config import fault_nmpc_defaults, healthy_nmpc_defaults
-from quadftc_pyomo.nmpc.casadi_compile import compile_model
-from quadftc_pyomo.nmpc.diagnose import structural_report
-from quadftc_pyomo.nmpc.model import (
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.nmpc.casadi_compile import compile_model
+from quadftc_pyomo.control.nmpc.diagnose import structural_report
+from quadftc_pyomo.control.nmpc.model import (
     PITCH_BOUND,
     build_fault_model,
     build_healthy_model,
     rollout_guess,
 )
-from quadftc_pyomo.params import FaultAllocation, QuadParams
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.spec.config import fault_nmpc_defaults, healthy_nmpc_defaults
 
 P = QuadParams()
 
@@ -236,7 +236,7 @@ def test_rollout_guess_satisfies_dynamics(fault):
 def test_diagnose_cli_reports_ok(capsys):
     import argparse
 
-    from quadftc_pyomo.nmpc.diagnose import diagnose_cli
+    from quadftc_pyomo.control.nmpc.diagnose import diagnose_cli
 
     assert diagnose_cli(argparse.Namespace(scenario=None)) == 0
     out = capsys.readouterr().out

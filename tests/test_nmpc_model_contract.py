@@ -15,9 +15,9 @@ import numpy as np
 import pyomo.environ as pyo
 import pytest
 
-from quadftc_pyomo.config import fault_nmpc_defaults, healthy_nmpc_defaults
-from quadftc_pyomo.nmpc.model import STEP_PARAMS, build_fault_model, build_healthy_model
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.control.nmpc.model import STEP_PARAMS, build_fault_model, build_healthy_model
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import fault_nmpc_defaults, healthy_nmpc_defaults
 
 P = QuadParams()
 EQUALITIES = ("eta_dyn", "omega_dyn", "eta_init", "omega_init", "yaw_torque",

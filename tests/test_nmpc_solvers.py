@@ -6,10 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
-from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.nmpc.solvers import (
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
+from quadftc_pyomo.control.nmpc.solvers import (
     FEAS_TOL,
     PATHS,
     NMPCSolver,
@@ -17,7 +16,8 @@ from quadftc_pyomo.nmpc.solvers import (
     make_solver,
     starts_cold,
 )
-from quadftc_pyomo.params import FaultAllocation, QuadParams
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.spec.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
 
 P = QuadParams()
 IP = IpoptSettings()

@@ -13,23 +13,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadftc_pyomo import allocation as al
-from quadftc_pyomo.bench.paths import make_path
-from quadftc_pyomo.bench.replay import replay
-from quadftc_pyomo.config import (
+from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.nmpc import AttitudeController
+from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
+from quadftc_pyomo.control.nmpc.solvers import FEAS_TOL, make_solver
+from quadftc_pyomo.control.nmpc.sqp import QPSOL, RTI_STATUS
+from quadftc_pyomo.loop.simulation import Outcome, simulate
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.spec.config import (
     ControllerSettings,
     FaultEvent,
     IpoptSettings,
     fault_nmpc_defaults,
     healthy_nmpc_defaults,
 )
-from quadftc_pyomo.nmpc import AttitudeController
-from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.nmpc.solvers import FEAS_TOL, make_solver
-from quadftc_pyomo.nmpc.sqp import QPSOL, RTI_STATUS
-from quadftc_pyomo.params import FaultAllocation, QuadParams
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.simulation import Outcome, simulate
+from quadftc_pyomo.spec.scenario import load_scenario
+from quadftc_pyomo.studies.bench.paths import make_path
+from quadftc_pyomo.studies.bench.replay import replay
 
 from .support.attitude_loop import problems_of_run, simulate_attitude
 
@@ -51,7 +51,7 @@ def _model(kind: str):
 @pytest.mark.parametrize("kind", ["healthy", "fault"])
 def test_sqp_closed_loop_agrees_with_ipopt(kind):
     """The attitude loop flown on sqp; every step's u(0) is IPOPT's on the same problem."""
-    from quadftc_pyomo.bench.interface import PathSpec
+    from quadftc_pyomo.studies.bench.interface import PathSpec
 
     ctrl = AttitudeController(P, ControllerSettings(solver="sqp"))
     rotor = None if kind == "healthy" else 4

@@ -5,14 +5,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.noise_study import (
+from quadftc_pyomo.spec.scenario import load_scenario
+from quadftc_pyomo.studies.noise_study import (
     COLUMNS,
     clean_limits,
     run_study,
     study_csv,
     study_markdown,
 )
-from quadftc_pyomo.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

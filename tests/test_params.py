@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from quadftc_pyomo.params import FaultAllocation, QuadParams
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
 
 P = QuadParams()
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import HOLD, FaultEvent
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.plant import Plant, dynamics, rk4_step, rotor_speeds
-from quadftc_pyomo.state import ETA, OMEGA, POS, VEL, make_state
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.plant import Plant, dynamics, rk4_step, rotor_speeds
+from quadftc_pyomo.physics.state import ETA, OMEGA, POS, VEL, make_state
+from quadftc_pyomo.spec.config import HOLD, FaultEvent
 
 P = QuadParams()
 WMAX = P.Omega_max

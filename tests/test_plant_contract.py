@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import HOLD, FaultEvent
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.plant import Plant, rotor_speeds
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.plant import Plant, rotor_speeds
+from quadftc_pyomo.spec.config import HOLD, FaultEvent
 
 P = QuadParams()
 X0 = np.zeros(12)

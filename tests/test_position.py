@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import PositionGains, TrajectorySettings
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.position import PositionController, invert_acceleration
-from quadftc_pyomo.state import make_state
-from quadftc_pyomo.trajectory import RefPoint, make_trajectory
+from quadftc_pyomo.control.position import PositionController, invert_acceleration
+from quadftc_pyomo.control.trajectory import RefPoint, make_trajectory
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.state import make_state
+from quadftc_pyomo.spec.config import PositionGains, TrajectorySettings
 
 P = QuadParams()
 GAINS = PositionGains()

@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import PositionGains
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.position import PositionController
-from quadftc_pyomo.state import make_state
-from quadftc_pyomo.trajectory import RefPoint
+from quadftc_pyomo.control.position import PositionController
+from quadftc_pyomo.control.trajectory import RefPoint
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.state import make_state
+from quadftc_pyomo.spec.config import PositionGains
 
 Q = QuadParams(m=0.4, Jx=2.3e-3, Jy=3.7e-3, Jz=5.9e-3, L=0.17, K_T=2.0e-8, b=4.3e-10,
                Omega_max=25000.0)  # fmt: skip

@@ -8,13 +8,12 @@ import numpy as np
 import pyomo.environ as pyo
 import pytest
 
-from quadftc_pyomo import fdi as F
-from quadftc_pyomo.config import HOLD, FaultEvent, healthy_nmpc_defaults
-from quadftc_pyomo.nmpc.casadi_compile import compile_model
-from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model, rollout_guess
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.plant import Plant
-from quadftc_pyomo.rotor_model import (
+from quadftc_pyomo.control import fdi as F
+from quadftc_pyomo.control.nmpc.casadi_compile import compile_model
+from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model, rollout_guess
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.plant import Plant
+from quadftc_pyomo.physics.rotor_model import (
     TAU_M_MAX,
     RotorModel,
     RotorPredictor,
@@ -22,7 +21,8 @@ from quadftc_pyomo.rotor_model import (
     mean_sq_speeds,
     mean_weight,
 )
-from quadftc_pyomo.state import NX
+from quadftc_pyomo.physics.state import NX
+from quadftc_pyomo.spec.config import HOLD, FaultEvent, healthy_nmpc_defaults
 
 P = QuadParams()
 
@@ -147,7 +147,7 @@ def test_lag_model_residuals_are_exact_discretisation(lag_healthy):
 
 
 def test_lag_fault_model_compiles_and_guess_is_consistent():
-    from quadftc_pyomo.config import fault_nmpc_defaults
+    from quadftc_pyomo.spec.config import fault_nmpc_defaults
 
     m = build_fault_model(P, fault_nmpc_defaults(), 4, tau_m=0.072)
     c = compile_model(m)

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from quadftc_pyomo import FaultTolerantController, Measurement, QuadParams
-from quadftc_pyomo.config import ControllerSettings, FDISettings, Rates, TrajectorySettings
-from quadftc_pyomo.real_motors import LAG_HORIZON
-from quadftc_pyomo.rotor_model import RotorModel
-from quadftc_pyomo.trajectory import make_trajectory
+from quadftc_pyomo.control.trajectory import make_trajectory
+from quadftc_pyomo.physics.rotor_model import RotorModel
+from quadftc_pyomo.spec.config import ControllerSettings, FDISettings, Rates, TrajectorySettings
+from quadftc_pyomo.studies.real_motors import LAG_HORIZON
 
 
 def _euler_zyx(R):

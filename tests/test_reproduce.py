@@ -8,13 +8,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.claims import CLAIM_FIELDS, claims_csv, paper_claims
-from quadftc_pyomo.noise_study import clean_limits
+from quadftc_pyomo.outputs.summary import SCHEMA_VERSION
 from quadftc_pyomo.reproduce import log_checks, with_attitude_rate_inversion
 from quadftc_pyomo.runner import run
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.summary import SCHEMA_VERSION
-from quadftc_pyomo.sweeps.holds import load_holds
+from quadftc_pyomo.spec.scenario import load_scenario
+from quadftc_pyomo.studies.claims.checks import CLAIM_FIELDS, claims_csv, paper_claims
+from quadftc_pyomo.studies.noise_study import clean_limits
+from quadftc_pyomo.studies.sweeps.holds import load_holds
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "results"

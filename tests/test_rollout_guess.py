@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadftc_pyomo.config import fault_nmpc_defaults, healthy_nmpc_defaults
-from quadftc_pyomo.nmpc.model import (
+from quadftc_pyomo.control.nmpc.model import (
     PITCH_BOUND,
     build_fault_model,
     build_healthy_model,
     euler_step,
     rollout_guess,
 )
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.config import fault_nmpc_defaults, healthy_nmpc_defaults
 
 P = QuadParams()
 T = P.m * P.g

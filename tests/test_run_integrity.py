@@ -28,11 +28,11 @@ import pytest
 from quadftc_pyomo import stops
 from quadftc_pyomo.atomic import finite_json
 from quadftc_pyomo.errors import UserError
-from quadftc_pyomo.outcome import Outcome, exit_code, grade
-from quadftc_pyomo.run_folder import OutputError
+from quadftc_pyomo.loop.outcome import Outcome, exit_code, grade
+from quadftc_pyomo.loop.simulation import simulate
+from quadftc_pyomo.outputs.run_folder import OutputError
 from quadftc_pyomo.runner import WriteError, run
-from quadftc_pyomo.scenario import dump_scenario, load_scenario
-from quadftc_pyomo.simulation import simulate
+from quadftc_pyomo.spec.scenario import dump_scenario, load_scenario
 from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -67,7 +67,7 @@ def _paused(scenario: Path, out: Path, step: int, *extra: str) -> subprocess.Pop
 
 def _signal_at_step(sig: int, step: int):
     """A ``ClosedLoop.step`` that sends ``sig`` to this process at plant step ``step``."""
-    from quadftc_pyomo import simulation
+    from quadftc_pyomo.loop import simulation
 
     real = simulation.ClosedLoop.step
 
@@ -107,7 +107,7 @@ def test_a_signal_from_outside_ends_a_real_run_marked_interrupted_and_holds_the_
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_at_random_steps_ends_the_run_marked_interrupted(tmp_path, monkeypatch, sig, code):
-    from quadftc_pyomo import simulation
+    from quadftc_pyomo.loop import simulation
 
     scenario = _long_scenario(tmp_path)
     rng = random.Random(sig)
@@ -129,7 +129,7 @@ def test_signal_at_random_steps_ends_the_run_marked_interrupted(tmp_path, monkey
 
 def test_a_second_signal_while_writing_destroys_nothing(tmp_path, monkeypatch):
     import quadftc_pyomo.runner as runner_mod
-    from quadftc_pyomo import simulation
+    from quadftc_pyomo.loop import simulation
 
     scenario = _long_scenario(tmp_path, duration=60.0)
     out = tmp_path / "out"
@@ -197,7 +197,7 @@ def test_unusable_out_is_refused_before_simulating(tmp_path, monkeypatch, case):
     (tmp_path / "f.txt").write_text("keep me")
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "thesis.tex").write_text("keep me too")
-    from quadftc_pyomo import simulation
+    from quadftc_pyomo.loop import simulation
 
     def no_flight(self):
         raise AssertionError("flew before checking the output folder")
@@ -263,7 +263,7 @@ def test_previous_run_is_replaced_whole_and_partial_runs_go_beside(tmp_path, mon
 
 
 def test_no_space_for_the_logs_is_refused_before_simulating(tmp_path, monkeypatch):
-    import quadftc_pyomo.run_folder as rf
+    import quadftc_pyomo.outputs.run_folder as rf
 
     usage = shutil.disk_usage(tmp_path)
     monkeypatch.setattr(rf.shutil, "disk_usage", lambda p: usage._replace(free=10_000))
@@ -273,7 +273,7 @@ def test_no_space_for_the_logs_is_refused_before_simulating(tmp_path, monkeypatc
 
 def test_full_small_disk_keeps_the_data_and_warns_for_the_figures(tmp_path, monkeypatch):
     # the figures fail with ENOSPC: a warning, and every data file is there
-    import quadftc_pyomo.figures as figs
+    import quadftc_pyomo.outputs.figures as figs
 
     def full(*a, **k):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -362,8 +362,8 @@ def test_lock_is_released_after_a_run(tmp_path):
 def test_controller_turns_a_solve_cut_short_by_a_signal_into_a_stop(monkeypatch):
     # what CasADi does when the signal lands inside IPOPT: the handler's exception is
     # swallowed and the solve returns a failure; the controller must stop, not fall back
-    from quadftc_pyomo.ftc import FaultTolerantController
-    from quadftc_pyomo.modes import Mode
+    from quadftc_pyomo.control.ftc import FaultTolerantController
+    from quadftc_pyomo.control.modes import Mode
 
     ctrl = FaultTolerantController.from_scenario(load_scenario(NOMINAL))
     solver = ctrl.attitude._solver("healthy")
@@ -411,7 +411,7 @@ def test_drivers_of_many_runs_stop_on_an_interrupted_run(monkeypatch, capsys):
     import pickle
 
     from quadftc_pyomo import reproduce
-    from quadftc_pyomo.simulation import raise_if_interrupted
+    from quadftc_pyomo.loop.simulation import raise_if_interrupted
 
     def stop(frac):
         raise KeyboardInterrupt

@@ -11,14 +11,14 @@ import numpy as np
 import pyomo.environ as pyo
 import pytest
 
-from quadftc_pyomo.config import FaultEvent, Rates
-from quadftc_pyomo.ftc import FaultTolerantController
-from quadftc_pyomo.nmpc.model import build_fault_model, build_healthy_model
+from quadftc_pyomo.control.ftc import FaultTolerantController
+from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
+from quadftc_pyomo.loop.simulation import Outcome, simulate
 from quadftc_pyomo.paper import ATTITUDE_PERIOD_S
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.sensors import Measurement
-from quadftc_pyomo.simulation import Outcome, simulate
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.sensors import Measurement
+from quadftc_pyomo.spec.config import FaultEvent, Rates
+from quadftc_pyomo.spec.scenario import load_scenario
 
 from .support import paper_model as pm
 

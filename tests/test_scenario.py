@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from quadftc_pyomo.config import HOLD, FaultEvent, Scenario
 from quadftc_pyomo.errors import ScenarioError
-from quadftc_pyomo.scenario import (
+from quadftc_pyomo.spec.config import HOLD, FaultEvent, Scenario
+from quadftc_pyomo.spec.scenario import (
     SCHEMA_VERSION,
     dump_scenario,
     load_scenario,
@@ -393,9 +393,9 @@ def test_position_inversion_option(tmp_path):
 
 # ------------------------------------------------ the loop reads vehicle and fdi.mode
 def test_loop_flies_the_scenarios_vehicle_and_fdi_mode(tmp_path):
-    from quadftc_pyomo.ftc import FaultTolerantController
-    from quadftc_pyomo.params import QuadParams
-    from quadftc_pyomo.simulation import ClosedLoop
+    from quadftc_pyomo.control.ftc import FaultTolerantController
+    from quadftc_pyomo.loop.simulation import ClosedLoop
+    from quadftc_pyomo.physics.params import QuadParams
 
     sc = load_scenario(_write(tmp_path, """\
         name: oracle
@@ -437,7 +437,7 @@ def test_rotor_model_keys_are_refused_before_the_run(controller, vehicle, key, f
 
 
 def test_rotor_model_lag_reaches_plant_and_controller():
-    from quadftc_pyomo.simulation import ClosedLoop
+    from quadftc_pyomo.loop.simulation import ClosedLoop
 
     sc = scenario_from_dict({"name": "x", "duration": 0.05, "vehicle": {"tau_m": 0.03},
                              "controller": {"rotor_model": "lag", "tau_m": 0.045,

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
+from quadftc_pyomo.loop.simulation import Outcome, simulate
 from quadftc_pyomo.paper import DETECTION_DELAY_S
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.simulation import Outcome, simulate
+from quadftc_pyomo.spec.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))

@@ -11,10 +11,11 @@ from typing import Literal, get_args
 import pytest
 import yaml
 
-from quadftc_pyomo import config, scenario_doc
-from quadftc_pyomo.config import TRAJECTORY_PARAMS, Scenario, TrajectoryKind
+from quadftc_pyomo.docgen import scenario_doc
 from quadftc_pyomo.errors import ScenarioError
-from quadftc_pyomo.scenario import (
+from quadftc_pyomo.spec import config
+from quadftc_pyomo.spec.config import TRAJECTORY_PARAMS, Scenario, TrajectoryKind
+from quadftc_pyomo.spec.scenario import (
     SCHEMA,
     SCHEMA_VERSION,
     dump_scenario,
@@ -22,14 +23,14 @@ from quadftc_pyomo.scenario import (
     scenario_from_dict,
     scenario_to_dict,
 )
-from quadftc_pyomo.schema import Bound, Checker, Choice, Number, PerAxis, Section, key, walk
+from quadftc_pyomo.spec.schema import Bound, Checker, Choice, Number, PerAxis, Section, key, walk
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 
 
 def test_committed_scenario_md_tables_are_up_to_date():
-    # regenerate with `make docs` (python -m quadftc_pyomo.scenario_doc)
+    # regenerate with `make docs` (python -m quadftc_pyomo.docgen.scenario_doc)
     assert scenario_doc.main(["--check"]) == 0
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from quadftc_pyomo.schema import LongInteger, yaml12
+from quadftc_pyomo.spec.schema import LongInteger, yaml12
 
 ROOT = Path(__file__).resolve().parents[1]
 LOADERS = [yaml12.PyLoader] + ([yaml12.CLoader] if yaml12.CLoader is not None else [])

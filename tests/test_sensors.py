@@ -5,9 +5,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from quadftc_pyomo import state as S
-from quadftc_pyomo.config import NoiseSettings
-from quadftc_pyomo.sensors import CHANNELS, Sensor
+from quadftc_pyomo.physics import state as S
+from quadftc_pyomo.physics.sensors import CHANNELS, Sensor
+from quadftc_pyomo.spec.config import NoiseSettings
 
 X = S.make_state(pos=np.array([1.0, -2.0, 3.0]), vel=np.array([0.1, 0.2, -0.3]),
                  eta=np.array([0.05, -0.02, 0.7]), omega=np.array([0.1, -0.2, 0.3]))

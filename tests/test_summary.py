@@ -16,11 +16,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.modes import DetectionEvent
-from quadftc_pyomo.outcome import Outcome
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.scenario import load_scenario
-from quadftc_pyomo.summary import SCHEMA_VERSION, summarize, timing_stats
+from quadftc_pyomo.control.modes import DetectionEvent
+from quadftc_pyomo.loop.outcome import Outcome
+from quadftc_pyomo.outputs.summary import SCHEMA_VERSION, summarize, timing_stats
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.scenario import load_scenario
 
 P = QuadParams()
 SC = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "alpha_change.yaml")

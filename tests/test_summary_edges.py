@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.summary import _match_faults, summarize
+from quadftc_pyomo.outputs.summary import _match_faults, summarize
+from quadftc_pyomo.physics.params import QuadParams
 from tests.test_fault_matching import _fault
 from tests.test_summary import _log, _result
 

@@ -12,15 +12,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.allocation import healthy_speeds_sq, uncontrolled_yaw_torque
-from quadftc_pyomo.campaign.cases import expand
-from quadftc_pyomo.campaign.spec import campaign_from_dict
+from quadftc_pyomo.control.allocation import healthy_speeds_sq, uncontrolled_yaw_torque
 from quadftc_pyomo.errors import UserError
-from quadftc_pyomo.params import FaultAllocation, QuadParams
-from quadftc_pyomo.sweeps import checks, roc
-from quadftc_pyomo.sweeps.choices import base_scenario, choices_campaign, row_claims
-from quadftc_pyomo.sweeps.holds import condition
-from quadftc_pyomo.sweeps.report import holds_when, share_text
+from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
+from quadftc_pyomo.studies.campaign.cases import expand
+from quadftc_pyomo.studies.campaign.spec import campaign_from_dict
+from quadftc_pyomo.studies.sweeps import checks, roc
+from quadftc_pyomo.studies.sweeps.choices import base_scenario, choices_campaign, row_claims
+from quadftc_pyomo.studies.sweeps.holds import condition
+from quadftc_pyomo.studies.sweeps.report import holds_when, share_text
 
 P = QuadParams()
 ROOT = Path(__file__).resolve().parent.parent
@@ -144,14 +144,14 @@ def test_noise_levels_scale_every_channel_and_keep_the_seed():
 
 
 def _base_scenario():
-    from quadftc_pyomo.scenario import scenario_from_dict
+    from quadftc_pyomo.spec.scenario import scenario_from_dict
 
     return scenario_from_dict(base_scenario())
 
 
 # ------------------------------------------------------------------ campaigns
 def test_the_newest_row_of_a_case_is_read(tmp_path):
-    from quadftc_pyomo.sweeps.holds import read_rows
+    from quadftc_pyomo.studies.sweeps.holds import read_rows
 
     rows = [{"hash": h, "index": 0, "case.trajectory": "a0_h0_climb", "delay_s": d}
             for h, d in (("old", 0.3), ("new", 0.2))]
@@ -166,7 +166,7 @@ def test_the_choices_campaign_has_the_documented_product():
 
 
 def test_a_sweep_axis_naming_an_unknown_key_is_refused_before_any_case_runs(tmp_path):
-    from quadftc_pyomo.campaign.engine import run_campaign
+    from quadftc_pyomo.studies.campaign.engine import run_campaign
 
     camp = campaign_from_dict({"name": "bad", "base": base_scenario(),
                                "axes": {"fdi.betta": [0.01]}}, "sweeps: bad")
@@ -176,9 +176,9 @@ def test_a_sweep_axis_naming_an_unknown_key_is_refused_before_any_case_runs(tmp_
 
 
 def test_the_committed_holds_follow_from_the_committed_rows():
-    from quadftc_pyomo.claims import ALPHA_TOL, RMS_TARGET_M
-    from quadftc_pyomo.sweeps.choices import case_counts
-    from quadftc_pyomo.sweeps.holds import read_rows, summarise
+    from quadftc_pyomo.studies.claims.checks import ALPHA_TOL, RMS_TARGET_M
+    from quadftc_pyomo.studies.sweeps.choices import case_counts
+    from quadftc_pyomo.studies.sweeps.holds import read_rows, summarise
 
     folder = ROOT / "results" / "sweeps"
     if not (folder / "holds.json").exists():
@@ -208,15 +208,20 @@ def test_the_committed_roc_tables_follow_from_the_committed_flights(tmp_path):
 
 
 def test_the_cost_campaign_sweeps_both_readings_of_d4():
-    from quadftc_pyomo.campaign.cases import expand
-    from quadftc_pyomo.sweeps.choices import A_LATS, COST_READINGS, base_scenario, cost_campaign
+    from quadftc_pyomo.studies.campaign.cases import expand
+    from quadftc_pyomo.studies.sweeps.choices import (
+        A_LATS,
+        COST_READINGS,
+        base_scenario,
+        cost_campaign,
+    )
 
     cases = expand(cost_campaign(base_scenario()))
     assert len(cases) == len(A_LATS) * len(COST_READINGS) == 12
     readings = {c.scenario["controller"]["cost_reading"] for c in cases}
     assert readings == {"d4", "literal"}
     # the reading reaches both NMPC models of each case's resolved scenario
-    from quadftc_pyomo.scenario import scenario_from_dict
+    from quadftc_pyomo.spec.scenario import scenario_from_dict
 
     for c in cases:
         ctrl = scenario_from_dict(c.scenario).controller

@@ -3,17 +3,17 @@
 import numpy as np
 import pytest
 
-from quadftc_pyomo.config import StepMove, TrajectorySettings, Waypoint
-from quadftc_pyomo.feasibility import check_flyable, time_grid
-from quadftc_pyomo.params import QuadParams
-from quadftc_pyomo.state import NX
-from quadftc_pyomo.trajectory import (
+from quadftc_pyomo.control.trajectory import (
     PAPER_START,
     PAPER_STEPS,
     RefPoint,
     hover_equivalent_speeds,
     make_trajectory,
 )
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.physics.state import NX
+from quadftc_pyomo.spec.config import StepMove, TrajectorySettings, Waypoint
+from quadftc_pyomo.studies.feasibility import check_flyable, time_grid
 
 P = QuadParams()
 PAPER = make_trajectory(TrajectorySettings(), 4.0)

@@ -3,7 +3,7 @@
 The rotation dynamics (3) alone, integrated with RK4 at 1 kHz, driven by the
 attitude controller at 100 Hz; the rotors follow their references exactly,
 so the torque reaching the body is (6) applied to them. Test-side code: the
-package's own plant is :mod:`quadftc_pyomo.plant`.
+package's own plant is :mod:`quadftc_pyomo.physics.plant`.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from quadftc_pyomo.bench.sequence import Problem
-from quadftc_pyomo.nmpc import AttitudeCommand, AttitudeController
-from quadftc_pyomo.nmpc.model import W_matrix
+from quadftc_pyomo.control.nmpc import AttitudeCommand, AttitudeController
+from quadftc_pyomo.control.nmpc.model import W_matrix
 from quadftc_pyomo.paper import ATTITUDE_PERIOD_S
-from quadftc_pyomo.params import QuadParams
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.studies.bench.sequence import Problem
 
 
 class AttitudeRun(NamedTuple):

@@ -13,8 +13,8 @@ import sys
 
 
 def main(argv: list[str]) -> int:
-    from quadftc_pyomo import simulation
     from quadftc_pyomo.cli import main as cli_main
+    from quadftc_pyomo.loop import simulation
 
     pause_at = int(argv[0])
     step = simulation.ClosedLoop.step

@@ -1,7 +1,7 @@
 """Plant a bug in a named function of the running process, by its syntax tree.
 
-A curated mutant names its target by import path (``"quadftc_pyomo.fdi:isolate"``,
-``"quadftc_pyomo.fdi:FDI.update"``) and says what to change as a piece of Python:
+A curated mutant names its target by import path (``"quadftc_pyomo.control.fdi:isolate"``,
+``"quadftc_pyomo.control.fdi:FDI.update"``) and says what to change as a piece of Python:
 
 - :class:`Replace` swaps the one expression or statement of the target's body that
   equals ``old`` (compared as syntax trees, so layout and comments do not matter)
@@ -271,7 +271,7 @@ def _clear_process_caches(cached=None) -> None:
     """Drop what the process keeps that was computed by the code before the swap."""
     if cached is not None:
         cached()
-    for name in ("quadftc_pyomo.nmpc.cache",):
+    for name in ("quadftc_pyomo.control.nmpc.cache",):
         mod = sys.modules.get(name)
         if mod is not None:
             mod._cache.clear()

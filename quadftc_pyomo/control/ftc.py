@@ -1,0 +1,329 @@
+"""The fault-tolerant controller of Fig. 1 as one object that any simulator can drive.
+
+:class:`FaultTolerantController` holds every block between the measurement and
+the rotor-speed references: the FL position controller (17) at the position
+rate, the attitude NMPC (19) or (28) with the speed calculator at the attitude
+rate, the FDI of Fig. 2 at the FDI rate and the mode switch
+(:mod:`quadftc_pyomo.control.modes`). Call :meth:`~FaultTolerantController.step` once
+per plant period with a :class:`~quadftc_pyomo.physics.sensors.Measurement`; it returns
+the rotor-speed references to hold until the next call. The multi-rate
+schedule runs on an integer counter of calls (:class:`Schedule`), so it stays
+exact over any run length.
+
+The controller measures what the paper's does (position, velocity, angles,
+body rates), not rotor speeds. Example with a user's own plant:
+``docs/external_simulator.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from time import perf_counter
+
+import numpy as np
+
+from ..physics.params import QuadParams
+from ..physics.rotor_model import INSTANT, RotorModel, RotorPredictor
+from ..physics.sensors import Measurement
+from ..spec.config import ControllerSettings, FDISettings, Rates, Scenario
+from .fdi import FDI, FDIOutput
+from .modes import DetectionEvent, Mode, ModeManager
+from .nmpc import AttitudeCommand, AttitudeController
+from .position import PositionCommand, PositionController
+from .trajectory import RefPoint, make_trajectory
+
+TIME_TOL = 1e-3
+"""Tolerated mismatch between a measurement's time and the schedule, in plant periods."""
+
+
+def steps_per(plant_hz: float, rate_hz: float) -> int:
+    """Plant steps per period of a block running at ``rate_hz`` (an integer, or ValueError)."""
+    ratio = plant_hz / rate_hz
+    k = int(round(ratio))
+    if k < 1 or abs(ratio - k) > 1e-9:
+        raise ValueError(f"plant rate {plant_hz} Hz is not a multiple of {rate_hz} Hz")
+    return k
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The multi-rate schedule of Fig. 1 on plant-step counters (D12).
+
+    At call ``n`` (time ``n dt``) the FDI first closes its period if one ends
+    there, then the position controller samples the reference if one of its
+    periods starts there, then the attitude NMPC solves if one of its periods
+    starts there. Each output is held until the block runs again.
+    """
+
+    dt: float  # [s] plant period
+    k_position: int  # plant steps per position period
+    k_attitude: int  # plant steps per attitude period
+    k_fdi: int  # plant steps per FDI period
+
+    @classmethod
+    def from_rates(cls, rates: Rates) -> Schedule:
+        """The schedule of ``rates``; ValueError if a rate does not divide the plant rate."""
+        hz = rates.plant_hz
+        return cls(rates.dt_plant, steps_per(hz, rates.position_hz),
+                   steps_per(hz, rates.attitude_hz), steps_per(hz, rates.fdi_hz))  # fmt: skip
+
+    def position_due(self, n: int) -> bool:
+        return n % self.k_position == 0
+
+    def attitude_due(self, n: int) -> bool:
+        return n % self.k_attitude == 0
+
+    def fdi_due(self, n: int) -> bool:
+        """An FDI period ends at step ``n`` (none ends at 0)."""
+        return n > 0 and n % self.k_fdi == 0
+
+
+@dataclass(frozen=True)
+class AttitudeRecord:
+    """What one attitude step used and produced (for logs and tests).
+
+    Attributes
+    ----------
+    t : float
+        Time of the step [s].
+    ref : RefPoint
+        Reference sample held by the position controller.
+    position : PositionCommand
+        T_r, phi_r, theta_r in force (17).
+    command : AttitudeCommand
+        Torques, rotor-speed references, solver status and timing.
+    mode : Mode
+        Mode the NMPC ran in.
+    fdi : FDIOutput or None
+        Latest FDI sample at the time of the step.
+    """
+
+    t: float
+    ref: RefPoint
+    position: PositionCommand
+    command: AttitudeCommand
+    mode: Mode
+    fdi: FDIOutput | None
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """Result of one :meth:`FaultTolerantController.step`.
+
+    Attributes
+    ----------
+    speeds_ref : ndarray, shape (4,)
+        Rotor-speed references to hold until the next call [rpm], in [0, Omega_max].
+    attitude : AttitudeRecord or None
+        Set when an attitude step ran in this call.
+    fdi : FDIOutput or None
+        Set when an FDI period closed in this call.
+    """
+
+    speeds_ref: np.ndarray
+    attitude: AttitudeRecord | None
+    fdi: FDIOutput | None
+
+
+class FaultTolerantController:
+    """Position controller, attitude NMPCs, FDI and mode switch of Figs. 1-2.
+
+    Parameters
+    ----------
+    params : QuadParams
+        The vehicle the controller is designed for.
+    controller : ControllerSettings
+        NMPC horizons and weights, solve path, IPOPT options, position gains.
+    fdi : FDISettings
+        ``mode`` (``observe``: the FDI only observes, the mode stays healthy) and ``beta``.
+    rates : Rates
+        Plant (call) rate and the rates of the position, attitude and FDI blocks.
+    trajectory : callable
+        ``trajectory(t) -> RefPoint``, the reference [m, m/s, m/s^2, rad].
+    omega0 : array_like, shape (3,), optional
+        Body rates at the start of the first FDI period [rad/s]; default the
+        first measurement's.
+    oracle : bool
+        Baseline, not the paper's scheme: the mode follows :meth:`inform_fault`
+        (the fault known exactly at its onset) and the FDI only observes.
+    rotor : RotorModel, optional
+        The rotors the controller assumes: instant (7), the paper's, or the
+        first-order lag (docs/real_motors.md). With the lag, the NMPCs carry it
+        and the FDI compares with the torque of the predicted actual speeds,
+        both from :attr:`rotors`, the references sent passed through the lag.
+    """
+
+    def __init__(
+        self,
+        params: QuadParams,
+        controller: ControllerSettings,
+        fdi: FDISettings,
+        rates: Rates,
+        trajectory: Callable[[float], RefPoint],
+        omega0: np.ndarray | None = None,
+        oracle: bool = False,
+        rotor: RotorModel = INSTANT,
+    ) -> None:
+        self.params = params
+        self.oracle = bool(oracle)
+        self.schedule = Schedule.from_rates(rates)
+        self.trajectory = trajectory
+        self.fdi_enabled = fdi.mode == "paper" and not self.oracle
+        self._reinvert = controller.position.inversion == "attitude"  # D14
+        self.position = PositionController(params, controller.position)
+        self.attitude = AttitudeController(params, controller, rotor)
+        if self.fdi_enabled or self.oracle:  # build the fault models now, not in a fault step
+            self.attitude.prepare((1, 2, 3, 4))
+        self._fdi_args = (params, rates.dt_fdi, fdi.beta)
+        self._fdi_tau = rotor.tau_m if rotor.is_lag else 0.0  # lag-aware FDI (D15)
+        self.fdi = FDI(*self._fdi_args, omega0=omega0, tau_m=self._fdi_tau)
+        self._omega0_given = omega0 is not None
+        self.modes = ModeManager(params)
+        self._n = 0
+        self._speeds_ref = np.full(4, params.Omega_hover)  # held between attitude steps
+        # lag-aware: the predicted actual speeds (not measured), from the references sent
+        self.rotors = (RotorPredictor(rotor, params.Omega_max, rates.dt_plant, self._speeds_ref)
+                       if rotor.is_lag else None)  # fmt: skip
+        self._ref_sq_sum = np.zeros(4)  # squared references sent over the FDI period
+        self._ref: RefPoint | None = None
+        self._pos_cmd: PositionCommand | None = None
+        self._last_fdi: FDIOutput | None = None
+        self.times = dict.fromkeys(("fdi", "position", "attitude"), 0.0)  # [s] per block
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, params: QuadParams | None = None,
+                      omega0: np.ndarray | None = None,
+                      trajectory: Callable[[float], RefPoint] | None = None,
+                      ) -> FaultTolerantController:  # fmt: skip
+        """The controller a scenario describes: its vehicle (unless ``params``), its
+        reference trajectory, its rotor model (``controller.rotor_model``, ``tau_m``), and
+        the oracle baseline when ``fdi.mode`` is ``oracle``."""
+        traj = trajectory or make_trajectory(scenario.trajectory, scenario.duration)
+        ctrl = scenario.controller
+        rotor = RotorModel(ctrl.rotor_model, ctrl.assumed_tau_m(scenario.vehicle))
+        return cls(params or scenario.vehicle.params(), ctrl, scenario.fdi,
+                   scenario.rates, traj, omega0, oracle=scenario.fdi.mode == "oracle",
+                   rotor=rotor)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def mode(self) -> Mode:
+        """Current mode (healthy, or the isolated rotor and its estimated speed)."""
+        return self.modes.mode
+
+    @property
+    def events(self) -> list[DetectionEvent]:
+        """Reconfigurations applied so far."""
+        return self.modes.events
+
+    @property
+    def steps(self) -> int:
+        """Calls of :meth:`step` so far (plant periods)."""
+        return self._n
+
+    def inform_fault(self, t: float, rotor: int, stuck_speed: float) -> None:
+        """Oracle baseline only: ``rotor`` is stuck at ``stuck_speed`` [rpm] from ``t`` [s]."""
+        if not self.oracle:
+            raise RuntimeError("inform_fault() is for the oracle baseline (oracle=True)")
+        self.modes.inform(t, rotor, float(stuck_speed) ** 2)
+
+    def reads_due(self) -> dict[str, bool]:
+        """Blocks that read the measurement at the next :meth:`step`.
+
+        ``{"fdi": ..., "attitude": ..., "position": ...}``: the FDI reads the body
+        rates, the attitude NMPC the angles and rates, the position controller
+        the position, velocity and yaw.
+        """
+        n, sch = self._n, self.schedule
+        return {"fdi": sch.fdi_due(n), "attitude": sch.attitude_due(n),
+                "position": sch.position_due(n)}  # fmt: skip
+
+    # ------------------------------------------------------------------ steps
+    def step(self, meas: Measurement) -> ControlOutput:
+        """Advance one plant period: FDI, position and attitude blocks as the schedule says.
+
+        Parameters
+        ----------
+        meas : Measurement
+            Taken at ``t = steps * dt`` [s].
+
+        Returns
+        -------
+        ControlOutput
+            ``speeds_ref``: hold them over ``[t, t + dt)``.
+        """
+        n = self._check_time(meas.t)
+        if n == 0 and not self._omega0_given:
+            self.fdi = FDI(*self._fdi_args, omega0=meas.fdi_rates, tau_m=self._fdi_tau)
+        t0 = perf_counter()
+        fdi_out = self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
+        t1 = perf_counter()
+        if self.schedule.position_due(n):  # FL position controller (17)
+            self._ref = self.trajectory(meas.t)
+            self._pos_cmd = self.position(meas.state(), self._ref)
+        t2 = perf_counter()
+        att = self._attitude_step(meas) if self.schedule.attitude_due(n) else None
+        if self.rotors is None:
+            self._ref_sq_sum += self._speeds_ref**2  # applied over [t, t + dt)
+        else:  # lag-aware: predicted actual squared speeds over [t, t + dt)
+            self._ref_sq_sum += self.rotors.advance(self._speeds_ref)
+        self._n += 1
+        times = self.times
+        times["fdi"] += t1 - t0
+        times["position"] += t2 - t1
+        times["attitude"] += perf_counter() - t2
+        return ControlOutput(self._speeds_ref, att, fdi_out)
+
+    def finish(self, meas: Measurement) -> FDIOutput | None:
+        """Close the FDI period that ends at the last measurement of a run, if one does.
+
+        Commands nothing: call it once after the last :meth:`step`, with the
+        measurement at ``t = steps * dt``.
+        """
+        n = self._check_time(meas.t)
+        return self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
+
+    # ------------------------------------------------------------------ blocks
+    def _check_time(self, t: float) -> int:
+        n, dt = self._n, self.schedule.dt
+        if abs(float(t) - n * dt) > TIME_TOL * dt:
+            raise ValueError(f"measurement at t = {t} s, but the controller is at step {n} "
+                             f"(t = {n * dt} s): call step() once every dt = {dt} s")
+        return n
+
+    def _fdi_sample(self, meas: Measurement) -> FDIOutput:
+        """FDI of Fig. 2 over the period ending now (D8), then the mode switch observes it."""
+        mean_sq = self._ref_sq_sum / self.schedule.k_fdi
+        # lag-aware: predicted actual speeds, threshold margin of docs/fdi.md D15
+        rate_sq = None if self.rotors is None else self.rotors.rate_sq
+        out = self.fdi.update(meas.t, meas.fdi_rates, mean_sq, rate_sq)
+        self._ref_sq_sum[:] = 0.0
+        if self.fdi_enabled:
+            self.modes.observe(out)
+        self._last_fdi = out
+        return out
+
+    def _attitude_step(self, meas: Measurement) -> AttitudeRecord:
+        """Mode switch, then the NMPC of that mode and the speed calculator."""
+        pos_cmd = self._pos_cmd
+        if self._reinvert and not self.schedule.position_due(self._n):
+            # D14: v held from the position step, inversion at the current yaw
+            pos_cmd = self._pos_cmd = self.position.invert(pos_cmd.v, float(meas.eta[2]))
+        if self.fdi_enabled or self.oracle:
+            self.modes.commit(meas.t)
+        mode = self.modes.mode
+        eta_ref = np.array([pos_cmd.phi, pos_cmd.theta, self._ref.psi])
+        cmd = self.attitude.step(mode, meas.eta, meas.omega, eta_ref, pos_cmd.T,
+                                 self._predicted_torques(mode))  # fmt: skip
+        self._speeds_ref = cmd.speeds_ref
+        return AttitudeRecord(meas.t, self._ref, pos_cmd, cmd, mode, self._last_fdi)
+
+    def _predicted_torques(self, mode: Mode) -> np.ndarray | None:
+        """Lag-aware: torques (11) of the predicted actual speeds now [N m], the rotor
+        the mode names held at its estimate (24); None with instant rotors."""
+        if self.rotors is None:
+            return None
+        if mode.is_fault:
+            self.rotors.hold(mode.rotor, float(np.sqrt(mode.Omega_alpha_sq)))
+        return self.params.M[1:] @ self.rotors.speeds**2  # (11)

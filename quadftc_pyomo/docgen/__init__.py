@@ -1,0 +1,1 @@
+"""Generated documents of ``docs/`` and their freshness checks (``make docs``)."""

@@ -1,0 +1,311 @@
+"""The closed loop of Fig. 1: plant, sensor, fault-tolerant controller, fault injection.
+
+:class:`ClosedLoop` steps, once per plant period (default 1 kHz): the fault
+timeline, the sensor, the controller (:class:`~quadftc_pyomo.control.ftc.FaultTolerantController`,
+which holds the position controller, the attitude NMPCs, the FDI and the mode
+switch on their own exact schedule), the plant, and the exit check. Every
+slower signal is held constant between its updates (zero-order hold, D12):
+
+* the FL references (T_r, phi_r, theta_r) for a position period;
+* the rotor-speed references for an attitude period;
+* the FDI sees the body rates at the end of each FDI period and the mean of
+  the squared references applied over that period (docs/fdi.md, D8).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import stops
+from ..control.ftc import ControlOutput, FaultTolerantController
+from ..control.modes import DetectionEvent
+from ..control.trajectory import make_trajectory
+from ..physics import state as S
+from ..physics.params import QuadParams
+from ..physics.plant import Plant
+from ..physics.sensors import Sensor
+from ..spec.config import HOLD, FaultEvent, Scenario
+from ..stops import StopGuard, StopRequested
+from .logs import FDI_COLUMNS, LOG_COLUMNS, control_row, fdi_frame
+from .outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check, grade
+
+log = logging.getLogger(__name__)
+
+__all__ = ["ClosedLoop", "SimulationResult", "simulate", "raise_if_interrupted", "Outcome",
+           "LOG_COLUMNS", "FDI_COLUMNS", "MAX_TILT", "MAX_POS_ERROR"]  # fmt: skip
+
+
+@dataclass
+class SimulationResult:
+    """What a closed-loop run returns.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The resolved scenario that ran (with any overrides applied).
+    outcome : Outcome
+    log : pandas.DataFrame
+        One row per attitude control step (see :data:`~quadftc_pyomo.loop.logs.LOG_COLUMNS`).
+    fdi_log : pandas.DataFrame
+        One row per FDI sample (see :data:`~quadftc_pyomo.loop.logs.FDI_COLUMNS`).
+    events : list of DetectionEvent
+        The controller's reconfigurations.
+    unisolated : int
+        FDI samples over the threshold without a consistent isolation.
+    fault_truth : list of dict
+        The faults that actually happened: time, rotor, stuck speed.
+    solver_info : dict
+        Which IPOPT and which solve path ran.
+    wall_s : float
+        Wall time of the loop [s].
+    params : QuadParams
+        The vehicle simulated.
+    detail : str
+        Why the run is degraded, interrupted or failed ("" when completed).
+    stop_signal : int or None
+        The signal that interrupted the run.
+    error_traceback : str
+        The traceback of the error that stopped the run (outcome ``error``).
+    folder : Path or None
+        Where :func:`quadftc_pyomo.runner.run` wrote the results.
+    warnings : list of str
+        Problems that did not stop the run (e.g. a figure that could not be written).
+    time_split : dict
+        Wall time per block [s]: setup (model building), sensor, fdi, position,
+        attitude (NMPC and speed calculator), logging, plant, exit check.
+    """
+
+    scenario: Scenario
+    outcome: Outcome
+    log: pd.DataFrame
+    fdi_log: pd.DataFrame
+    events: list[DetectionEvent] = field(default_factory=list)
+    unisolated: int = 0
+    fault_truth: list[dict] = field(default_factory=list)
+    solver_info: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+    params: QuadParams = field(default_factory=QuadParams)
+    detail: str = ""
+    stop_signal: int | None = None
+    error_traceback: str = ""
+    folder: Path | None = None
+    warnings: list[str] = field(default_factory=list)
+    time_split: dict = field(default_factory=dict)
+
+    @cached_property
+    def summary(self) -> dict:
+        """The content of ``summary.json`` (:func:`quadftc_pyomo.outputs.summary.summarize`)."""
+        from ..outputs.summary import summarize
+
+        return summarize(self)
+
+
+class ClosedLoop:
+    """One run of a scenario, stepped one plant period at a time.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    params : QuadParams, optional
+        Quadcopter constants; default the scenario's vehicle section.
+    progress : callable, optional
+        Called with the fraction done after every attitude step.
+    """
+
+    def __init__(self, scenario: Scenario, params: QuadParams | None = None,
+                 progress: Callable[[float], None] | None = None) -> None:  # fmt: skip
+        t_setup = time.perf_counter()
+        self.scenario = sc = scenario
+        self.params = params = params or sc.vehicle.params()
+        self.dt = sc.rates.dt_plant
+        self.n_steps = int(round(sc.duration * sc.rates.plant_hz))
+        self.trajectory = make_trajectory(sc.trajectory, sc.duration)
+        x0 = self.trajectory.initial_state()
+        self.plant = Plant(params, x0, dt=self.dt, tau_m=sc.vehicle.tau_m)
+        self.sensor = Sensor(sc.noise)
+        # the run starts at rest at a known state: the FDI's first period starts from it
+        self.controller = FaultTolerantController.from_scenario(
+            sc, params, omega0=S.omega(x0), trajectory=self.trajectory)
+        self.progress = progress
+        self._faults = sorted(sc.faults, key=lambda f: f.t)
+        self.fault_truth: list[dict] = []
+        self.rows: list[dict] = []
+        self.fdi_samples: list[tuple] = []  # (FDIOutput, rotor speeds of its last step)
+        self._actual = self.plant.speeds  # rotor speeds over the last plant step
+        # [s] wall time per block of the loop; "setup" includes building the NMPC models
+        self.times = dict.fromkeys(("sensor", "controller", "logging", "plant", "exit"), 0.0)
+        self.times["setup"] = time.perf_counter() - t_setup
+
+    def run(self) -> SimulationResult:
+        """Step to the end, a divergence, a stop signal or an error; the log so far is kept."""
+        outcome, extra = Outcome.COMPLETED, {}
+        wall0 = time.perf_counter()
+        with StopGuard():
+            try:
+                stops.arm()
+                for n in range(self.n_steps):
+                    stop = self.step(n)
+                    if stop is not None:
+                        outcome = stop
+                        break
+                self.close()
+                stops.disarm()  # from here on a signal cannot cut the results short
+            except (StopRequested, KeyboardInterrupt) as exc:
+                stops.disarm()
+                signum = getattr(exc, "signum", 2)
+                outcome = Outcome.INTERRUPTED
+                extra = {"stop_signal": signum, "detail": f"stopped by signal {signum} at "
+                         f"t = {self.controller.steps * self.dt:.3f} s"}  # fmt: skip
+            except Exception as exc:  # nothing computed so far is lost
+                stops.disarm()
+                log.debug("run stopped by an error", exc_info=True)
+                outcome = Outcome.ERROR
+                extra = {"detail": f"{type(exc).__name__}: {exc}",
+                         "error_traceback": traceback.format_exc()}  # fmt: skip
+            # still guarded: a signal now is noted, and honoured when the guard is left
+            res = self.result(outcome, time.perf_counter() - wall0, **extra)
+            if outcome is Outcome.COMPLETED:
+                res.outcome, res.detail = grade(res.log["nmpc_fallback"].to_numpy(bool),
+                                                res.fdi_log["norm_d"].to_numpy(float))
+        return res
+
+    def step(self, n: int) -> Outcome | None:
+        """Plant period ``n``: faults, sensor, controller, log, plant, exit check."""
+        pc, times = time.perf_counter, self.times
+        t0 = pc()
+        t = n * self.dt
+        self.inject_faults(t)
+        x = self.plant.x
+        meas = self.sensor.measure(t, x, **self.controller.reads_due())
+        t1 = pc()
+        out = self.controller.step(meas)
+        t2 = pc()
+        self.record(out, x)
+        t3 = pc()
+        self._actual = self.plant.step(out.speeds_ref)
+        t4 = pc()
+        m = n + 1
+        ref = self.trajectory(m * self.dt).pos if self.controller.schedule.attitude_due(m) else None
+        stop = exit_check(self.plant.x, ref)
+        times["sensor"] += t1 - t0
+        times["controller"] += t2 - t1
+        times["logging"] += t3 - t2
+        times["plant"] += t4 - t3
+        times["exit"] += pc() - t4
+        return stop
+
+    def inject_faults(self, t: float) -> None:
+        """Apply every fault event of the timeline due at ``t`` (and tell an oracle controller)."""
+        while self._faults and self._faults[0].t <= t + 1e-9:
+            ev = self._faults.pop(0)
+            stuck = self.plant.apply_fault(ev)
+            self.fault_truth.append(_truth(ev, stuck, self.params))
+            if self.controller.oracle:  # baseline: the fault known exactly at its onset
+                self.controller.inform_fault(t, ev.rotor, stuck)
+
+    def record(self, out: ControlOutput, x: np.ndarray) -> None:
+        """Log rows for what the controller did at this step."""
+        if out.fdi is not None:
+            self.fdi_samples.append((out.fdi, self._actual))
+        if out.attitude is not None:
+            # the reference trajectory at t, not the sample the FL controller holds
+            ref_now = self.trajectory(out.attitude.t)
+            self.rows.append(control_row(out.attitude, x, ref_now, self.plant, self.params))
+            if self.progress is not None:
+                self.progress(self.controller.steps / self.n_steps)
+
+    def close(self) -> None:
+        """The FDI period that ends with the run (its state is finite here or the run diverged)."""
+        x = self.plant.x
+        if np.all(np.isfinite(x)):
+            due = self.controller.reads_due()["fdi"]
+            out = self.controller.finish(self.sensor.measure(self.plant.t, x, fdi=due,
+                                                             attitude=False, position=False))
+            if out is not None:
+                self.fdi_samples.append((out, self._actual))
+
+    def result(self, outcome: Outcome, wall_s: float, **extra) -> SimulationResult:
+        """The run so far as a :class:`SimulationResult` (``extra``: its other fields)."""
+        ctrl = self.controller
+        return SimulationResult(
+            scenario=self.scenario, outcome=outcome,
+            log=pd.DataFrame(self.rows, columns=LOG_COLUMNS),
+            fdi_log=fdi_frame(self.fdi_samples, self.params),
+            events=list(ctrl.events), unisolated=int(ctrl.modes.unisolated),
+            fault_truth=list(self.fault_truth), solver_info=dict(ctrl.attitude.solver_info),
+            wall_s=float(wall_s), params=self.params, time_split=self._time_split(), **extra,
+        )  # fmt: skip
+
+    def _time_split(self) -> dict:
+        """Wall time per block [s]; the controller's share split into its blocks."""
+        loop = dict(self.times)
+        loop.pop("controller")
+        return {**loop, **self.controller.times}
+
+
+def _truth(ev: FaultEvent, stuck: float, params: QuadParams) -> dict:
+    return {
+        "t": ev.t,
+        "rotor": ev.rotor,
+        "alpha_given": None if ev.alpha == HOLD else float(ev.alpha),
+        "hold": ev.alpha == HOLD,
+        "alpha_true": stuck / params.Omega_max,
+    }
+
+
+def raise_if_interrupted(result: SimulationResult) -> SimulationResult:
+    """For commands that make many runs: an interrupted run stops the command too.
+
+    A run stopped by SIGINT or SIGTERM returns its partial result (marked
+    ``interrupted``) so that ``run`` can write it; a driver of many runs calls this
+    after each one, so that Ctrl-C ends the whole study instead of one run of it.
+    """
+    if result.outcome is Outcome.INTERRUPTED:
+        raise StopRequested(result.stop_signal or 2)
+    return result
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    solver: str | None = None,
+    duration: float | None = None,
+    params: QuadParams | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Run a scenario in closed loop.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run to make (see :mod:`quadftc_pyomo.spec.scenario`).
+    solver : {"persistent", "rebuild", "sqp", "rti"}, optional
+        Overrides the scenario's NMPC solve path.
+    duration : float, optional
+        Overrides the scenario's duration [s] (e.g. for smoke tests); faults
+        after the new end are dropped.
+    params : QuadParams, optional
+        Quadcopter constants; default the scenario's vehicle section.
+    progress : callable, optional
+        Called with the fraction done after every attitude step.
+
+    Returns
+    -------
+    SimulationResult
+        Also on divergence or Ctrl-C: the log up to that point is kept.
+    """
+    if duration is not None:
+        scenario = replace(scenario, duration=float(duration),
+                           faults=tuple(f for f in scenario.faults if f.t < duration))  # fmt: skip
+    if solver is not None:
+        scenario = replace(scenario, controller=replace(scenario.controller, solver=solver))
+    return ClosedLoop(scenario, params, progress).run()

@@ -1,0 +1,1 @@
+"""What a run leaves behind: ``summary.json``, the figures and the run folder."""

@@ -1,0 +1,1 @@
+"""The scenario file: its settings, their schema, and loading and checking it."""

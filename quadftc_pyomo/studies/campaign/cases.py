@@ -1,0 +1,231 @@
+"""Cases of a campaign: the product of its axes, each a fully resolved and validated scenario.
+
+A case's scenario is the base scenario with the campaign's ``set`` keys, then
+each axis value applied in the order of the axes. The named axes write:
+
+* ``rotor``, ``alpha``, ``fault_time``: the first fault event (the base's
+  fault timeline is replaced by this one event, plus ``second_event``);
+* ``second_event``: ``none`` or an event ``after`` s later, with another
+  ``rotor`` and/or ``alpha`` (default: those of the first event);
+* ``variant``: a labelled set of dotted keys (e.g. ``controller.position.inversion``);
+* ``trajectory``: a labelled ``trajectory`` section;
+* ``baseline``: ``paper`` / ``no_ftc`` / ``oracle`` (see :func:`baseline_keys`);
+* ``seed``: ``noise.seed``;
+
+and any other axis is a dotted scenario key. With ``duration_after_fault``,
+each case ends that long after its last fault event. A case is keyed by
+:func:`case_hash` of its resolved scenario, so a changed base reruns.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from ...errors import ScenarioError
+from .spec import Campaign, Fail
+
+HASH_CHARS = 16
+"""Hex digits of a case hash (64 bits: no collision in any campaign of this size)."""
+
+_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of a campaign.
+
+    Attributes
+    ----------
+    index : int
+        Position in the product (stable while the axes do not change).
+    key : dict
+        Axis name -> label of its value in this case.
+    scenario : dict
+        The resolved scenario (``scenario_to_dict``), validated.
+    hash : str
+        :func:`case_hash` of ``scenario``.
+    """
+
+    index: int
+    key: dict
+    scenario: dict
+    hash: str
+
+    def describe(self) -> str:
+        """``case 17 (rotor=1, alpha=0.05)`` for messages."""
+        inner = ", ".join(f"{k}={v}" for k, v in self.key.items())
+        return f"case {self.index} ({inner})"
+
+
+def case_hash(scenario: dict) -> str:
+    """Hash of a resolved scenario; ``name`` and ``description`` do not change a run."""
+    body = {k: v for k, v in scenario.items() if k not in ("name", "description")}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()[:HASH_CHARS]
+
+
+BASELINE_MODES = {"paper": "paper", "no_ftc": "observe", "oracle": "oracle"}
+"""Baseline -> ``fdi.mode``: the paper's FTC, the FDI only observing, the fault known at onset."""
+
+
+def baseline_keys(name: str) -> dict:
+    """The scenario keys of a baseline (:data:`BASELINE_MODES`)."""
+    return {"fdi.mode": BASELINE_MODES[name]}
+
+
+# ------------------------------------------------------------------ dotted keys
+def set_key(d: dict, dotted: str, value: Any) -> None:
+    """``d[a][b][c] = value`` for ``a.b.c``; ``faults[1].t`` indexes a list."""
+    parts = dotted.split(".")
+    node: Any = d
+    for j, part in enumerate(parts):
+        m = _SEGMENT.match(part)
+        if m is None:
+            raise KeyError(f"{part!r} is not a key name")
+        name, idx = m.group(1), m.group(2)
+        last = j == len(parts) - 1 and idx is None
+        if not isinstance(node, dict):
+            raise KeyError(f"{'.'.join(parts[:j])} is not a mapping")
+        if last:
+            node[name] = copy.deepcopy(value)
+            return
+        node = node.setdefault(name, {} if idx is None else [])
+        if idx is not None:
+            if not isinstance(node, list) or int(idx) >= len(node):
+                raise KeyError(f"{name} has no item [{idx}]")
+            if j == len(parts) - 1:
+                node[int(idx)] = copy.deepcopy(value)
+                return
+            node = node[int(idx)]
+
+
+def _first_event(d: dict) -> dict:
+    """The first fault event of ``d``, the timeline cut to it (created if missing)."""
+    faults = d.get("faults") or [{}]
+    d["faults"] = [dict(faults[0])]
+    return d["faults"][0]
+
+
+def apply_axis(d: dict, name: str, value: Any) -> None:
+    """Write one axis value into the scenario dict ``d`` (see the module docstring)."""
+    if name in ("rotor", "alpha"):
+        _first_event(d)[name] = value
+    elif name == "fault_time":
+        _first_event(d)["t"] = value
+    elif name == "second_event":
+        first = _first_event(d)
+        if value is not None:
+            d["faults"].append({"t": _add(first.get("t"), value["after"]),
+                                "rotor": value.get("rotor", first.get("rotor")),
+                                "alpha": value.get("alpha", first.get("alpha"))})
+    elif name == "variant":
+        for k, v in value.items():
+            set_key(d, k, v)
+    elif name == "trajectory":
+        d["trajectory"] = copy.deepcopy(value)
+    elif name == "baseline":
+        for k, v in baseline_keys(value).items():
+            set_key(d, k, v)
+    elif name == "seed":
+        set_key(d, "noise.seed", value)
+    else:
+        set_key(d, name, value)
+
+
+_WRITES = {"rotor": ("faults[0].rotor",), "alpha": ("faults[0].alpha",),
+           "fault_time": ("faults[0].t", "faults[1].t", "duration"),
+           "second_event": ("faults[1]",), "trajectory": ("trajectory",),
+           "baseline": ("fdi",), "seed": ("noise.seed",)}
+
+
+def _axis_of(key: str, point: list) -> str:
+    """The axis whose value the scenario schema refused at ``key`` (the last one that wrote it)."""
+    found = None
+    for name, value, _ in point:
+        writes = _WRITES.get(name) or (tuple(value) if name in ("variant", "set") else (name,))
+        if any(key == w or key.startswith((w + ".", w + "[")) for w in writes):
+            found = name
+    return "set" if found == "set" else f"axes.{found}" if found else "axes"
+
+
+def _add(t: Any, dt: float) -> Any:
+    return round(t + dt, 9) if isinstance(t, int | float) and not isinstance(t, bool) else t
+
+
+# ------------------------------------------------------------------ the product
+def _points(campaign: Campaign) -> list[list[tuple[str, Any, Any]]]:
+    """Each case as [(axis, value, label)], zipped axes varying together, in axis order."""
+    by_name = {a.name: a for a in campaign.axes}
+    zipped = {n: g for g in campaign.zips for n in g}
+    factors, done = [], set()
+    for a in campaign.axes:
+        if a.name in done:
+            continue
+        group = zipped.get(a.name, (a.name,))
+        done.update(group)
+        axes = [by_name[n] for n in group]
+        factors.append([[(ax.name, ax.values[j], ax.labels[j]) for ax in axes]
+                        for j in range(len(a.values))])
+    order = [a.name for a in campaign.axes]
+    return [sorted(itertools.chain(*combo), key=lambda t: order.index(t[0]))
+            for combo in itertools.product(*factors)]
+
+
+def _resolve(campaign: Campaign, c: Fail, index: int, point: list) -> Case:
+    """One case, validated by the scenario schema."""
+    from ...spec.scenario import scenario_from_dict, scenario_to_dict
+
+    key = {name: label for name, _, label in point}
+    case = Case(index, key, {}, "")
+    d = copy.deepcopy(campaign.base)
+    d["name"] = campaign.name
+    axis = "set"  # for a KeyError: where the bad key came from
+    try:
+        for k, v in campaign.overrides.items():
+            set_key(d, k, v)
+        for axis, value, _ in point:
+            apply_axis(d, axis, value)
+        if campaign.duration_after_fault is not None and d.get("faults"):
+            last = d["faults"][-1].get("t")
+            d["duration"] = _add(last, campaign.duration_after_fault)
+        resolved = scenario_to_dict(scenario_from_dict(d, source=campaign.source))
+    except KeyError as exc:
+        c.fail(f"axes.{axis}" if axis != "set" else "set", f"{case.describe()}: {exc.args[0]}")
+    except ScenarioError as exc:
+        where = _axis_of(exc.key, [("set", campaign.overrides, None), *point])
+        c.fail(where, f"{case.describe()}: scenario key {exc.key}: {exc.problem}")
+    return Case(index, key, resolved, case_hash(resolved))
+
+
+def expand(campaign: Campaign) -> list[Case]:
+    """Every case of ``campaign``, validated.
+
+    Raises
+    ------
+    CampaignError
+        Empty product, too many cases, a value the scenario schema refuses (naming
+        the axis and the case) or two cases with the same resolved scenario.
+    """
+    from .spec import MAX_CASES
+
+    c = Fail(campaign.source)
+    points = _points(campaign)
+    if not points:
+        c.fail("axes", "the product of the axes is empty")
+    if len(points) > MAX_CASES:
+        c.fail("axes", f"the product of the axes has {len(points)} cases; at most {MAX_CASES}")
+    cases, seen = [], {}
+    for index, point in enumerate(points):
+        case = _resolve(campaign, c, index, point)
+        if case.hash in seen:
+            c.fail("axes", f"{case.describe()} and {seen[case.hash].describe()} are the same "
+                           f"scenario; an axis has no effect or repeats a value")
+        seen[case.hash] = case
+        cases.append(case)
+    return cases

@@ -1,0 +1,190 @@
+"""Running a campaign: cases not yet in the store, on a local pool or a Dask cluster.
+
+:func:`run_campaign` expands and validates every case first (a bad value
+stops the campaign before any case runs), skips the cases whose hash already
+has a row, runs the rest and appends each row as it finishes. SIGINT and
+SIGTERM stop it cleanly: the cases in flight are abandoned (no row: a re-run
+redoes them) and the finished rows stay.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from ... import stops
+from ...atomic import atomic_write_json
+from ...errors import UserError
+from ...stops import StopGuard
+from .cases import BASELINE_MODES, Case, expand
+from .spec import Campaign
+from .store import STORE_VERSION, Store
+
+
+@dataclass
+class CampaignRun:
+    """What :func:`run_campaign` did."""
+
+    n_cases: int  # cases of the campaign (expressible in this schema)
+    n_done_before: int  # cases already in the store
+    n_run: int  # rows written by this call
+    wall_s: float
+    rows: pd.DataFrame  # one row per case of the campaign that has one
+    stop_signal: int | None = None
+    load: tuple[float, float, float] = (0.0, 0.0, 0.0)  # load average at the end (1, 5, 15 min)
+
+    @property
+    def n_crashed(self) -> int:
+        """Cases whose row is an error (a crash, a dead worker, a timeout)."""
+        if not len(self.rows):
+            return 0
+        return int((self.rows["outcome"] == "error").sum())
+
+
+def scenario_columns(case: Case) -> dict:
+    """Columns every row has, from the case itself: hash, index, axis labels, the fault."""
+    sc = case.scenario
+    faults = sc.get("faults") or []
+    baseline = {v: k for k, v in BASELINE_MODES.items()}[sc["fdi"]["mode"]]
+    row = {"hash": case.hash, "index": case.index,
+           **{f"case.{k}": v for k, v in case.key.items()},
+           "baseline": baseline, "trajectory": sc["trajectory"]["kind"],
+           "duration_s": sc["duration"]}  # fmt: skip
+    for j, tag in ((0, ""), (1, "2")):
+        f = faults[j] if j < len(faults) else {}
+        row[f"t_fault{tag}"] = f.get("t")
+        row[f"rotor{tag}"] = f.get("rotor")
+        row[f"alpha{tag}"] = f.get("alpha")
+    return row
+
+
+def _executor(workers: int, scheduler: str | None, timeout_s: float | None):
+    """The ``run(tasks, on_row, on_start, stop)`` of the local pool or of a Dask cluster."""
+    if scheduler is not None:
+        if timeout_s is not None:  # Dask has no way to stop one running task of ours
+            raise UserError("timeout_s applies to the local pool only; remove it from the "
+                            "campaign file to run it with --scheduler")
+        from .dask_exec import DaskExecutor
+
+        return DaskExecutor(scheduler)
+    from .pool import LocalPool
+
+    return LocalPool(workers, timeout_s)
+
+
+def _progress(total: int, show: bool):
+    """A tqdm bar with ETA on a terminal, else None."""
+    if not show or not total:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="case", desc="campaign")
+
+
+def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | None = None,
+                 scheduler: str | None = None, progress: bool = False,
+                 on_start: Callable[[str, int], None] | None = None,
+                 cases: list[Case] | None = None, execute: bool = True) -> CampaignRun:  # fmt: skip
+    """Run every case of ``campaign`` that has no row in ``out`` yet.
+
+    Parameters
+    ----------
+    campaign : Campaign
+    out : path
+        The campaign folder: ``rows.jsonl``, ``campaign.json``, report and figures.
+    workers : int, optional
+        Local worker processes; default the machine's cores.
+    scheduler : str, optional
+        ``tcp://host:port`` of a running Dask scheduler: run there instead.
+    progress : bool
+        Show a progress bar (tqdm).
+    on_start : callable, optional
+        ``on_start(hash, pid)`` when a local worker takes a case (tests).
+    cases : list of Case, optional
+        The cases to run, if already expanded (or a subset); default all of the campaign's.
+    execute : bool
+        False: run nothing, only read the rows of the store (``--report-only``).
+    """
+    cases = expand(campaign) if cases is None else list(cases)  # raises before writing
+    executor = _executor(workers or os.cpu_count() or 1, scheduler, campaign.timeout_s)
+    store = Store(out)
+    t0 = time.perf_counter()
+    try:
+        done = store.finished()
+        todo = [c for c in cases if c.hash not in done]
+        _write_meta(store.out, campaign, cases, workers, scheduler)
+        by_hash = {c.hash: c for c in cases}
+        bar = _progress(len(todo), progress)
+        n_run = [0]
+
+        def on_row(h: str, row: dict | None) -> None:
+            if row is None:  # interrupted inside its worker: not a finished case
+                return
+            store.append({**scenario_columns(by_hash[h]), **row})
+            n_run[0] += 1
+            if bar is not None:
+                bar.update(1)
+
+        with StopGuard() as guard:
+            tasks = [(c.hash, c.scenario, f"{campaign.source}: {c.describe()}") for c in todo
+                     if execute]
+            executor.run(tasks, on_row, on_start, stop=lambda: stops.requested() is not None)
+            signum = guard.signum
+        if bar is not None:
+            bar.close()
+        wall = time.perf_counter() - t0
+        if n_run[0]:
+            _write_timing(store.out, n_run[0], wall, workers, scheduler)
+        mine = store.frame()
+        mine = mine[mine["hash"].isin(by_hash)] if len(mine) else mine
+        return CampaignRun(len(cases), len(cases) - len(todo), n_run[0], wall,
+                           mine.reset_index(drop=True), signum, os.getloadavg())
+    finally:
+        store.close()
+
+
+def _write_meta(out: Path, campaign: Campaign, cases: list[Case], workers: int | None,
+                scheduler: str | None) -> None:  # fmt: skip
+    """``campaign.json``: what the folder holds (the rows are in ``rows.jsonl``)."""
+    atomic_write_json(out / "campaign.json", {
+        "store_version": STORE_VERSION,
+        "name": campaign.name,
+        "source": campaign.source,
+        "description": campaign.description,
+        "axes": {a.name: list(a.labels) for a in campaign.axes},
+        "zip": [list(g) for g in campaign.zips],
+        "n_cases": len(cases),
+        "executor": scheduler or f"local pool, {workers or os.cpu_count()} workers",
+    })
+
+
+def _write_timing(out: Path, n_run: int, wall: float, workers: int | None,
+                  scheduler: str | None) -> None:  # fmt: skip
+    """``timing.json``: the last call that ran cases (the report quotes it)."""
+    atomic_write_json(out / "timing.json", {
+        "cases_run": n_run, "wall_s": wall, "per_case_s": wall / n_run,
+        "executor": scheduler or f"local pool, {workers or os.cpu_count()} workers",
+        "cores": os.cpu_count(), "load_average_at_end": list(os.getloadavg())})
+
+
+def summary_line(run: CampaignRun) -> str:
+    """One line: cases, how many ran now, crashed, lost control, wall time."""
+    rows = run.rows
+    loc = int(rows["loss_of_control"].fillna(False).astype(bool).sum()) if len(rows) else 0
+    per = f", {run.wall_s / run.n_run:.2f} s per case" if run.n_run else ""
+    return (f"{len(rows)}/{run.n_cases} cases have a row ({run.n_run} run now, "
+            f"{run.n_done_before} from before); {run.n_crashed} crashed, "
+            f"{loc} lost control; {run.wall_s:.1f} s{per}")
+
+
+def print_summary(run: CampaignRun, out) -> None:
+    print(f"{summary_line(run)}; results in {out}/")
+    if run.stop_signal is not None:
+        print(f"interrupted by signal {run.stop_signal}: finished rows kept; run the same "
+              "command again to finish the campaign", file=sys.stderr)

@@ -1,0 +1,250 @@
+"""``report.md``, ``results.csv`` and the figures of a campaign, built from its rows.
+
+Figures (PNG, in the campaign folder):
+
+* ``heatmap_<metric>.png``: rotor x alpha, one panel per fault time (columns)
+  and baseline (rows), for the tracking RMS after the fault, the detection
+  delay and loss of control; the analytic feasibility range of each rotor is
+  drawn as a bracket on its row, and harmless cases are ringed
+  (:mod:`.analysis`);
+* ``baselines.png``: the paper's FTC against ``no_ftc`` and ``oracle`` per alpha.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ...atomic import atomic_savefig, atomic_write_text
+from .analysis import CLASSES, classify, disagreements
+from .cases import expand
+from .spec import BASELINES
+
+HEATMAPS = (
+    ("rms_after_fault_m", "tracking RMS after the fault [cm]", 100.0, "viridis", 100.0),
+    ("delay_s", "detection delay [ms]", 1000.0, "magma", None),
+    ("loss_of_control", "loss of control (1 = lost)", 1.0, "Reds", None),
+)
+"""(column, title, scale, colour map, top of the colour scale or None) of each heatmap; the
+RMS scale stops at 100 cm (loss of control is 1 m) so that diverged runs do not flatten it."""
+
+
+def _numeric(col: pd.Series) -> pd.Series:
+    """A column as floats: booleans as 0/1, missing values as NaN."""
+    return pd.to_numeric(col.map(lambda v: float(v) if v is not None else np.nan),
+                         errors="coerce")
+
+
+def _grid(rows: pd.DataFrame, column: str, scale: float) -> tuple[np.ndarray, list, list]:
+    """rotor x alpha matrix of ``column`` (mean over any other axis)."""
+    rotors = sorted(rows["rotor"].dropna().unique())
+    alphas = sorted(rows["alpha"].dropna().unique(), key=float)
+    vals = _numeric(rows[column])
+    table = (rows.assign(_v=vals * scale).pivot_table(index="rotor", columns="alpha",
+                                                      values="_v", aggfunc="mean"))  # fmt: skip
+    return table.reindex(index=rotors, columns=alphas).to_numpy(float), rotors, alphas
+
+
+def _bracket(ax, feas: pd.DataFrame | None, rotors: list, alphas: list) -> None:
+    """The analytic alpha range of each rotor row, as a blue bracket."""
+    if feas is None or not len(feas) or feas["alpha_lo"].isna().all():
+        return
+    step = float(alphas[1]) - float(alphas[0]) if len(alphas) > 1 else 1.0
+    for i, rotor in enumerate(rotors):
+        sub = feas[feas["rotor"] == rotor].dropna(subset=["alpha_lo"])
+        if not len(sub):
+            continue
+        lo, hi = float(sub["alpha_lo"].iloc[0]), float(sub["alpha_hi"].iloc[0])
+        x0 = (lo - float(alphas[0])) / step
+        x1 = (hi - float(alphas[0])) / step
+        ax.plot([x0, x0, x1, x1], [i + 0.3, i + 0.42, i + 0.42, i + 0.3], color="deepskyblue",
+                lw=1.6)
+
+
+def _mark_harmless(ax, sub: pd.DataFrame, rotors: list, alphas: list) -> None:
+    """A blue ring on each harmless case (not detected, not needed)."""
+    h = sub[sub["fault_class"] == "harmless"]
+    if len(h):
+        xs = [alphas.index(a) for a in h["alpha"]]
+        ys = [rotors.index(r) for r in h["rotor"]]
+        ax.scatter(xs, ys, s=16, facecolors="none", edgecolors="deepskyblue", linewidths=1.0)
+
+
+def heatmap(rows: pd.DataFrame, column: str, title: str, scale: float, cmap: str,
+            cap: float | None, path: Path):  # fmt: skip
+    """One figure: panels per baseline (rows) and fault time (columns)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    bases = [b for b in BASELINES if b in set(rows["baseline"])]
+    times = sorted(rows["t_fault"].dropna().unique())
+    fig, axes = plt.subplots(len(bases), len(times), squeeze=False, layout="constrained",
+                             figsize=(4.2 * len(times), 2.0 * len(bases) + 0.8))  # fmt: skip
+    cm = matplotlib.colormaps[cmap].copy()
+    cm.set_bad("0.85")  # undefined cells in light grey
+    finite = _numeric(rows[column]) * scale
+    vmax = float(np.nanmax(finite)) if finite.notna().any() else 1.0
+    vmax = min(vmax, cap) if cap is not None else vmax
+    for i, b in enumerate(bases):
+        for j, t in enumerate(times):
+            ax = axes[i][j]
+            sub = rows[(rows["baseline"] == b) & (rows["t_fault"] == t)]
+            grid, rotors, alphas = _grid(sub, column, scale)
+            im = ax.imshow(grid, aspect="auto", cmap=cm, vmin=0.0, vmax=vmax or 1.0,
+                           origin="lower", interpolation="nearest")  # fmt: skip
+            if "alpha_lo" in sub:
+                _bracket(ax, sub, rotors, alphas)
+                _mark_harmless(ax, sub, rotors, alphas)
+            ax.set_yticks(range(len(rotors)), [f"rotor {int(r)}" for r in rotors], fontsize=7)
+            ticks = range(0, len(alphas), max(1, len(alphas) // 5))
+            ax.set_xticks(list(ticks), [f"{float(alphas[k]):.2f}" for k in ticks], fontsize=7)
+            ax.set_title(f"{b}, fault at {t:g} s", fontsize=8)
+            if i == len(bases) - 1:
+                ax.set_xlabel("stuck value alpha", fontsize=7)
+    fig.colorbar(im, ax=axes, shrink=0.8, label=title, extend="max" if cap else "neither")
+    fig.suptitle(f"{title}; grey: undefined (not detected, or crashed); blue bracket: alpha "
+                 "range the analysis calls recoverable; ring: harmless", fontsize=9)
+    atomic_savefig(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def baselines_plot(rows: pd.DataFrame, path: Path) -> Path:
+    """Share of cases that lost control, and median tracking RMS, per alpha and baseline."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.4))
+    for b in BASELINES:
+        sub = rows[rows["baseline"] == b]
+        if not len(sub):
+            continue
+        g = sub.assign(lost=sub["loss_of_control"].fillna(False).astype(float)).groupby("alpha")
+        a1.plot(g["lost"].mean(), marker=".", label=b)
+        a2.semilogy(100 * g["rms_after_fault_m"].median(), marker=".", label=b)
+    a1.set(xlabel="stuck value alpha", ylabel="share of cases that lost control",
+           title="loss of control (all rotors and fault times)")
+    a2.set(xlabel="stuck value alpha", ylabel="median tracking RMS after the fault [cm]",
+           title="tracking")
+    a1.legend()
+    fig.tight_layout()
+    atomic_savefig(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _table(df: pd.DataFrame) -> str:
+    """A DataFrame as a Markdown table (no extra dependency)."""
+    cols = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + " --- |" * len(cols)]
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(_cell(v) for v in r.tolist()) + " |")
+    return "\n".join(lines)
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return "" if np.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def write_report(campaign, run, out: str | Path, cases: list | None = None) -> Path:
+    """Write ``results.csv``, the figures and ``report.md`` of a campaign; returns report.md.
+
+    ``cases``: the campaign's cases, if already expanded.
+    """
+    out = Path(out)
+    rows = run.rows.copy()
+    scenarios = {c.hash: c.scenario for c in (expand(campaign) if cases is None else cases)}
+    classes = classify(rows, scenarios)
+    if classes is not None:
+        rows = rows.merge(classes, on="hash", how="left")
+    rows.to_csv(out / "results.csv", index=False)
+    figs = [heatmap(rows, *spec, out / f"heatmap_{spec[0]}.png") for spec in HEATMAPS
+            if spec[0] in rows]
+    figs.append(baselines_plot(rows, out / "baselines.png"))
+    first = next(iter(scenarios.values()))
+    loop = (float(first["fdi"]["beta"]), 1.0 / float(first["rates"]["position_hz"]),
+            first["controller"]["position"]["inversion"])  # beta, FL period, D14
+    text = render(campaign, run, rows, classes is not None, loop, figs, out)
+    return atomic_write_text(out / "report.md", text)
+
+
+def _outcomes(rows: pd.DataFrame) -> pd.DataFrame:
+    lost = rows["loss_of_control"].fillna(False).astype(bool)
+    g = rows.assign(lost=lost).groupby("baseline")
+    table = g["outcome"].value_counts().unstack(fill_value=0)
+    table["lost control"] = g["lost"].sum()
+    table["median RMS after fault [cm]"] = 100 * g["rms_after_fault_m"].median()
+    return table.reset_index()
+
+
+def _timing(run, out: Path) -> list[str]:
+    rows = run.rows
+    path = out / "timing.json"
+    last = json.loads(path.read_text()) if path.exists() else None
+    if last is None:  # written by every call that runs cases
+        last = {"cases_run": run.n_run, "wall_s": run.wall_s, "load_average_at_end": run.load,
+                "cores": os.cpu_count(), "executor": "this call"}
+    load = last["load_average_at_end"]
+    lines = [f"- last call that ran cases: {last['cases_run']} cases in {last['wall_s']:.1f} s "
+             f"wall ({last['executor']}); load average at its end {load[0]:.1f} / "
+             f"{load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min) on {last['cores']} cores (other "
+             f"work on the machine slows the cases)"]
+    if len(rows):
+        lines.append(f"- per case (worker wall time, model building included): mean "
+                     f"{rows['wall_s'].mean():.2f} s, max {rows['wall_s'].max():.2f} s; "
+                     f"sum {rows['wall_s'].sum():.0f} s")
+    sp = out / "speedup.json"
+    if sp.exists():
+        t = json.loads(sp.read_text())
+        n = t["workers"]
+        lines.append(f"- speed-up (`--compare-workers`), {t['cases']} cases spread over the "
+                     f"campaign: {t['wall_s_1']:.1f} s with 1 worker, {t[f'wall_s_{n}']:.1f} s "
+                     f"with {n} workers: {t['speedup']:.2f}x (load average before: "
+                     f"{t.get('load_before', [float('nan')])[0]:.1f})")
+    return lines
+
+
+def _analysis(rows: pd.DataFrame, loop: tuple) -> list[str]:
+    counts = rows[rows["baseline"] == "paper"]["fault_class"].value_counts()
+    lines = ["Classes of the `paper` cases: " + ", ".join(
+        f"{c} {int(counts.get(c, 0))}" for c in CLASSES) + ".", ""]
+    harmless = rows[(rows["fault_class"] == "harmless") & (rows["baseline"] == "paper")]
+    quiet = int((~harmless["detected"].fillna(False).astype(bool)).sum())
+    lines.append(f"Harmless faults (stuck near the speed the rotor had anyway): {len(harmless)}; "
+                 f"{quiet} of them not detected -- not detected, not needed, not a miss.")
+    dis = disagreements(rows, *loop)
+    rec = dis[dis["fault_class"] == "recoverable"]
+    lines += ["", f"**Recoverable (and not harmless) cases where the paper's FTC fails to "
+                  f"isolate the right rotor or loses control: {len(rec)}**; unknown cause: "
+                  f"{sum(str(c).endswith('unknown') for c in dis.get('cause', []))}.", ""]
+    if len(dis):
+        cols = ["hash", "rotor", "alpha", "t_fault", "fault_class", "cause"]
+        lines.append(_table(dis[cols]))
+    return lines
+
+
+def render(campaign, run, rows: pd.DataFrame, analysed: bool, loop: tuple, figs, out) -> str:
+    """The text of ``report.md``."""
+    parts = [f"# Campaign {campaign.name}", "", campaign.description, "",
+             f"Source: `{campaign.source}`; {len(rows)} of {run.n_cases} cases have a row; "
+             f"{run.n_crashed} crashed. Rows: `rows.jsonl` (also `results.csv`); columns and "
+             "the definition of loss of control: docs/campaign.md.", ""]
+    parts += ["## Outcomes per baseline", "", _table(_outcomes(rows)), "",
+              "## Time", "", *_timing(run, Path(out)), "", "## Simulation against analysis", ""]
+    if analysed:
+        parts += _analysis(rows, loop)
+    else:
+        parts.append("The feasibility analysis (quadftc_pyomo/studies/feasibility.py) is not "
+                     "available yet: no boundary, classes or disagreements.")
+    parts += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figs]
+    return "\n".join(parts) + "\n"

@@ -1,0 +1,251 @@
+"""Campaign files: a base scenario, axes and zip groups, validated before any case runs.
+
+A campaign file (YAML 1.2, schema in docs/campaign.md)::
+
+    name: stuck_grid
+    base: ../scenarios/nominal.yaml    # a scenario file (relative to this file) or a mapping
+    set: {rates.fdi_hz: 1000}          # dotted scenario keys applied to every case
+    duration_after_fault: 1.5          # [s] each case ends this long after its last fault
+    axes:                              # the cases are the product of the axes, in this order
+      rotor: [1, 2, 3, 4]
+      alpha: {start: 0.0, stop: 1.0, step: 0.05}
+      fault_time: [1.2, 2.5, 3.6]
+      baseline: [paper, no_ftc, oracle]
+    zip: [[fault_time, trajectory]]    # axes that vary together instead of crossed
+
+Every problem raises :class:`CampaignError` (exit code 2), one line naming the
+campaign file, the axis (or key) and, for a value the scenario schema refuses,
+the case.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ...errors import ScenarioError
+from ...spec.schema import Checker, join, printable, shorten, show
+
+NAMED_AXES = ("rotor", "alpha", "fault_time", "second_event", "variant", "trajectory",
+              "baseline", "seed")
+"""Axes with a meaning of their own; any other axis is a dotted scenario key."""
+
+BASELINES = ("paper", "no_ftc", "oracle")
+"""``paper``: the paper's FTC; ``no_ftc``: FDI observes only; ``oracle``: fault known at onset."""
+
+TOP_KEYS = ("name", "description", "base", "set", "duration_after_fault", "timeout_s",
+            "axes", "zip")
+MAX_CASES = 100_000  # [cases] a campaign beyond this is a mistake (stuck_grid has 756)
+MAX_RANGE = 10_000  # [values] of one {start, stop, step} axis
+
+
+class CampaignError(ScenarioError):
+    """A campaign file that cannot run: names the file, the axis or key, and the case."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis: its name, its values, and the label of each value in the results."""
+
+    name: str
+    values: tuple
+    labels: tuple
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A validated campaign file (cases not yet expanded: :func:`~.cases.expand`)."""
+
+    name: str
+    source: str
+    base: dict  # the base scenario, resolved (scenario_to_dict)
+    axes: tuple[Axis, ...]
+    zips: tuple[tuple[str, ...], ...] = ()
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    duration_after_fault: float | None = None
+    timeout_s: float | None = None
+    description: str = ""
+
+
+class Fail(Checker):
+    """A :class:`Checker` raising :class:`CampaignError`."""
+
+    def fail(self, key: str, problem: str):
+        raise CampaignError(printable(self.file), printable(key), printable(problem))
+
+
+# ------------------------------------------------------------------ values
+def _number(c: Fail, key: str, v: Any, lo: float | None = None) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        c.fail(key, f"must be a finite number; got {show(v)}")
+    if lo is not None and v <= lo:
+        c.fail(key, f"must be > {lo:g}; got {v!r}")
+    return float(v)
+
+
+def _range(c: Fail, key: str, spec: Mapping) -> tuple:
+    """The values of ``{start, stop, step}``: start, start + step, ... up to stop inclusive."""
+    c.mapping(key, spec, ("start", "stop", "step"), ("start", "stop", "step"))
+    a, b = _number(c, join(key, "start"), spec["start"]), _number(c, join(key, "stop"),
+                                                                    spec["stop"])
+    step = _number(c, join(key, "step"), spec["step"], lo=0.0)
+    if b < a:
+        c.fail(join(key, "stop"), f"must be >= start ({a:g}); got {b:g}")
+    n = math.floor((b - a) / step + 1e-9) + 1
+    if n > MAX_RANGE:
+        c.fail(key, f"gives {n} values; at most {MAX_RANGE} per axis")
+    # rounded so that 0.05 steps give 0.15, not 0.15000000000000002
+    digits = max(0, -math.floor(math.log10(step))) + 6
+    return tuple(round(a + k * step, digits) for k in range(n))
+
+
+def _labelled(c: Fail, key: str, raw: Any) -> tuple[tuple, tuple]:
+    """``variant`` and ``trajectory``: a mapping label -> mapping (labels name the values)."""
+    if not isinstance(raw, Mapping) or not raw:
+        c.fail(key, f"must be a non-empty mapping from a label to a mapping; got {show(raw)}")
+    for label, v in raw.items():
+        if not isinstance(label, str) or not label:
+            c.fail(key, f"labels must be non-empty strings; got {show(label)}")
+        if not isinstance(v, Mapping):
+            c.fail(join(key, label), f"must be a mapping; got {show(v)}")
+    return tuple(dict(v) for v in raw.values()), tuple(raw)
+
+
+def _second(c: Fail, key: str, v: Any) -> Any:
+    """One value of ``second_event``: ``none`` or ``{after, rotor?, alpha?}``."""
+    if v is None or v == "none":
+        return None
+    if not isinstance(v, Mapping):
+        c.fail(key, f"must be `none` or a mapping {{after, rotor, alpha}}; got {show(v)}")
+    c.mapping(key, v, ("after", "rotor", "alpha"), ("after",))
+    _number(c, join(key, "after"), v["after"], lo=0.0)
+    return dict(v)
+
+
+def _second_label(v: Any) -> str:
+    if v is None:
+        return "none"
+    return ",".join(f"{k}={v[k]}" for k in ("after", "rotor", "alpha") if k in v)
+
+
+def parse_axis(c: Fail, name: str, raw: Any) -> Axis:
+    """Validate one axis; the scenario schema checks its values per case later."""
+    key = join("axes", name)
+    if name in ("variant", "trajectory"):
+        values, labels = _labelled(c, key, raw)
+        return Axis(name, values, labels)
+    if isinstance(raw, Mapping):
+        values = _range(c, key, raw)
+    elif isinstance(raw, list):
+        values = tuple(raw)
+    else:
+        c.fail(key, f"must be a list of values or {{start, stop, step}}; got {show(raw)}")
+    if not values:
+        c.fail(key, "has no values: the product of the axes would be empty")
+    if name == "baseline":
+        for j, v in enumerate(values):
+            if v not in BASELINES:
+                c.fail(join(key, j), f"must be one of {', '.join(BASELINES)}; got {show(v)}")
+    if name == "second_event":
+        values = tuple(_second(c, join(key, j), v) for j, v in enumerate(values))
+        return Axis(name, values, tuple(_second_label(v) for v in values))
+    for j, v in enumerate(values):
+        if isinstance(v, Mapping | list):
+            c.fail(join(key, j), f"must be a single value; got {show(v)}")
+    return Axis(name, values, values)
+
+
+def _check_axis_name(c: Fail, name: Any) -> str:
+    if not isinstance(name, str) or not name:
+        c.fail("axes", f"axis names must be non-empty strings; got {show(name)}")
+    if name in NAMED_AXES or "." in name:
+        return name
+    c._unknown("axes", shorten(name), NAMED_AXES,
+               {name: f"an axis is one of {', '.join(NAMED_AXES)} or a dotted scenario key "
+                      f"such as controller.position.inversion"})
+
+
+def _zips(c: Fail, raw: Any, axes: tuple[Axis, ...]) -> tuple[tuple[str, ...], ...]:
+    """``zip``: groups of axes of equal length that vary together."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, list):
+        c.fail("zip", f"must be a list of lists of axis names; got {show(raw)}")
+    lengths = {a.name: len(a.values) for a in axes}
+    seen: set[str] = set()
+    groups = []
+    for j, group in enumerate(raw):
+        key = join("zip", j)
+        if not isinstance(group, list) or len(group) < 2:
+            c.fail(key, f"must be a list of at least two axis names; got {show(group)}")
+        for name in group:
+            if name not in lengths:
+                c.fail(key, f"{show(name)} is not an axis of this campaign "
+                            f"(axes: {', '.join(lengths)})")
+            if name in seen:
+                c.fail(key, f"axis {name!r} is in more than one zip group")
+            seen.add(name)
+        if len({lengths[n] for n in group}) != 1:
+            sizes = ", ".join(f"{n}: {lengths[n]}" for n in group)
+            c.fail(key, f"zipped axes must have as many values each; got {sizes}")
+        groups.append(tuple(group))
+    return tuple(groups)
+
+
+# ------------------------------------------------------------------ the file
+def _read(path: str) -> Any:
+    """The YAML document of ``path``, read as a scenario file is (bounded size and depth,
+    YAML 1.2 core, regular files only), or a one-line error."""
+    from ...spec.scenario import read_document
+
+    return read_document(path, Fail(path))
+
+
+def _base(c: Fail, file: str, raw: Any) -> dict:
+    """The base scenario, resolved: a file named relative to the campaign file, or a mapping."""
+    from ...spec.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+
+    if isinstance(raw, str):
+        path = os.path.join(os.path.dirname(file), raw)
+        return scenario_to_dict(load_scenario(path))
+    if isinstance(raw, Mapping):
+        return scenario_to_dict(scenario_from_dict(dict(raw), source=f"{file}: base"))
+    c.fail("base", f"must be a scenario file name or a scenario mapping; got {show(raw)}")
+
+
+def campaign_from_dict(data: Any, file: str) -> Campaign:
+    """Validate a parsed campaign document (cases are checked by :func:`~.cases.expand`)."""
+    from ...spec.config import Scenario
+
+    c = Fail(file)
+    m = c.mapping("", data, TOP_KEYS, ("name", "base", "axes"))
+    name = Scenario.__dataclass_fields__["name"].metadata["key"].check.parse(
+        c, "name", m["name"], None, {})
+    overrides = m.get("set") or {}
+    c.mapping("set", overrides, tuple(overrides))  # a mapping; the keys are checked per case
+    after = m.get("duration_after_fault")
+    timeout = m.get("timeout_s")
+    raw_axes = m["axes"]
+    if not isinstance(raw_axes, Mapping) or not raw_axes:
+        c.fail("axes", f"must be a non-empty mapping from axis name to values; got "
+                       f"{show(raw_axes)}")
+    axes = tuple(parse_axis(c, _check_axis_name(c, n), v) for n, v in raw_axes.items())
+    return Campaign(
+        name=name, source=file, base=_base(c, file, m["base"]), axes=axes,
+        zips=_zips(c, m.get("zip"), axes), overrides=dict(overrides),
+        duration_after_fault=None if after is None else _number(c, "duration_after_fault",
+                                                                 after, lo=0.0),
+        timeout_s=None if timeout is None else _number(c, "timeout_s", timeout, lo=0.0),
+        description=str(m.get("description") or ""))  # fmt: skip
+
+
+def load_campaign(path: str | os.PathLike) -> Campaign:
+    """Read and validate a campaign file (the cases are expanded and checked separately)."""
+    file = os.fspath(path)
+    data = _read(file)
+    if data is None:
+        Fail(file).fail("", "file is empty; a campaign needs 'name', 'base' and 'axes'")
+    return campaign_from_dict(data, file)

@@ -1,0 +1,1 @@
+"""The paper's claims: targets, checks against run summaries, and the rendered table."""

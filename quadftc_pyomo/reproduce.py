@@ -21,7 +21,8 @@ from pathlib import Path
 
 from .errors import UserError
 from .stops import exits_on_stop
-from .studies.claims.checks import claims_csv, claims_markdown, paper_claims
+from .studies.claims.checks import paper_claims
+from .studies.claims.render import claims_csv, claims_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.control.nmpc import AttitudeController
+from quadftc_pyomo.control.nmpc.controller import AttitudeController
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.spec.config import (
     ControllerSettings,

@@ -11,6 +11,8 @@ import pytest
 
 from quadftc_pyomo.paper import ALPHA, NMPC_FAULT_MEAN_MS, NMPC_HEALTHY_MEAN_MS
 from quadftc_pyomo.studies.claims import checks as C
+from quadftc_pyomo.studies.claims import render as R
+from quadftc_pyomo.studies.claims import targets as T
 
 
 def _event(t, alpha, hold, delay, rotor=4):
@@ -103,7 +105,7 @@ def test_late_detection_of_a_held_rotor_is_explained_by_the_threshold():
 
 def test_tracking_claim_needs_completion_and_a_small_rms():
     assert C.tracking_claim(MAIN)[0].holds == "yes"
-    assert C.tracking_claim(_main(tracking__rms_m=C.RMS_TARGET_M))[0].holds == "no"
+    assert C.tracking_claim(_main(tracking__rms_m=T.RMS_TARGET_M))[0].holds == "no"
     assert C.tracking_claim(_main(outcome="diverged"))[0].holds == "no"
 
 
@@ -121,7 +123,7 @@ def test_yaw_claim_needs_26_applied_and_the_yaw_left_to_drift():
     assert C.yaw_claim(MAIN, {**YAW, "max_logged_vs_26": 0.01})[0].holds == "no"
     assert C.yaw_claim(MAIN, {**YAW, "checked_steps": 0, "max_applied_vs_26": None,
                               "max_logged_vs_26": None})[0].holds == "no"
-    assert C.yaw_claim(MAIN, {**YAW, "max_abs_psi_fault_deg": C.YAW_DRIFT_DEG})[0].holds == "no"
+    assert C.yaw_claim(MAIN, {**YAW, "max_abs_psi_fault_deg": T.YAW_DRIFT_DEG})[0].holds == "no"
 
 
 def test_rotor_bounds_claim_needs_no_clip_and_some_active_constraint():
@@ -141,22 +143,22 @@ def test_rotor_bounds_claim_needs_no_clip_and_some_active_constraint():
 
 
 def test_swept_rows_get_their_condition_and_share():
-    holds = {"family": {"shares": {c: [13, 42] for c in C.SWEPT},
-                        "by_heading": {c: {"never": [0.0]} for c in C.SWEPT}},
-             "choices": {"when": {c: {"beta": "beta <= 0.005"} for c in C.SWEPT}}}
+    holds = {"family": {"shares": {c: [13, 42] for c in T.SWEPT},
+                        "by_heading": {c: {"never": [0.0]} for c in T.SWEPT}},
+             "choices": {"when": {c: {"beta": "beta <= 0.005"} for c in T.SWEPT}}}
     rows = C.paper_claims(MAIN, None, {}, holds=holds)
-    swept = [r for r in rows if r.id in C.SWEPT]
-    assert len(swept) == len(C.SWEPT)
+    swept = [r for r in rows if r.id in T.SWEPT]
+    assert len(swept) == len(T.SWEPT)
     assert all(r.share == "13/42 (31 %)" and "beta <= 0.005" in r.holds_when for r in swept)
-    assert all(not r.holds_when for r in rows if r.id not in C.SWEPT)
+    assert all(not r.holds_when for r in rows if r.id not in T.SWEPT)
     bare = C.paper_claims(MAIN, None, {})
-    assert all(r.holds_when.startswith("not swept") for r in bare if r.id in C.SWEPT)
+    assert all(r.holds_when.startswith("not swept") for r in bare if r.id in T.SWEPT)
 
 
 def test_every_row_says_how_it_would_fail():
     rows = C.paper_claims(MAIN, MAIN, {"nominal": MAIN}, {"alpha_change": MAIN},
                           {1000.0: 0.0, 100.0: 0.0})
-    text = C.claims_markdown(rows)
+    text = R.claims_markdown(rows)
     for r in rows:
         assert f"- **{r.id}** fails on " in text
         assert "fails on ?" not in text
@@ -219,7 +221,7 @@ def test_paper_claims_lists_the_families_in_order():
                           {1000.0: 0.0, 100.0: 0.0})
     assert [r.id for r in rows] == ["C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9",
                                     "C10", "T1", "T2", "T3", "T4", "S1", "I1", "N1"]
-    text = C.claims_markdown(rows, "header line")
+    text = R.claims_markdown(rows, "header line")
     assert "header line" in text and text.count("\n| ") == len(rows) + 2
     assert "| holds when | share of the family |" in text
-    assert C.claims_csv(rows).count("\n") == len(rows) + 1
+    assert R.claims_csv(rows).count("\n") == len(rows) + 1

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadftc_pyomo.control.nmpc import AttitudeController, cache
+from quadftc_pyomo.control.nmpc import cache
+from quadftc_pyomo.control.nmpc.controller import AttitudeController
 from quadftc_pyomo.control.nmpc.model import PITCH_BOUND
 from quadftc_pyomo.control.nmpc.solvers import FEAS_TOL, SolveResult, SolveTiming
 from quadftc_pyomo.physics.params import QuadParams

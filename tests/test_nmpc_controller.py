@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from quadftc_pyomo.control import allocation as al
-from quadftc_pyomo.control.nmpc import AttitudeCommand, AttitudeController, SolveTiming
+from quadftc_pyomo.control.nmpc.controller import AttitudeCommand, AttitudeController
 from quadftc_pyomo.control.nmpc.model import PITCH_BOUND
+from quadftc_pyomo.control.nmpc.solvers import SolveTiming
 from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
 from quadftc_pyomo.spec.config import ControllerSettings, IpoptSettings
 

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadftc_pyomo.control.nmpc.factory import make_solver
 from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.control.nmpc.solvers import make_solver
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.spec.config import IpoptSettings, fault_nmpc_defaults, healthy_nmpc_defaults
 

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from quadftc_pyomo.control import allocation as al
+from quadftc_pyomo.control.nmpc.factory import SOLVERS, make_solver
 from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
+from quadftc_pyomo.control.nmpc.registry import PATHS
 from quadftc_pyomo.control.nmpc.solvers import (
     FEAS_TOL,
-    PATHS,
     NMPCSolver,
     SolveTiming,
-    make_solver,
     starts_cold,
 )
 from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
@@ -136,3 +136,13 @@ def test_infeasible_request_is_not_ok():
         s = make_solver(path, P, build_healthy_model(P, healthy_nmpc_defaults()), IP)
         r = s.solve(np.zeros(3), np.zeros(3), np.zeros(3), 1.5 * P.T_max, np.zeros(3))
         assert not r.ok
+
+
+def test_every_registered_solve_path_has_a_solver_class():
+    from typing import get_args
+
+    from quadftc_pyomo.spec.config import SolverPath
+
+    assert tuple(SOLVERS) == PATHS == get_args(SolverPath)
+    with pytest.raises(ValueError, match="one of persistent, rebuild, sqp, rti"):
+        make_solver("nope", P, None, IP)

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from quadftc_pyomo.control import allocation as al
-from quadftc_pyomo.control.nmpc import AttitudeController
+from quadftc_pyomo.control.nmpc.controller import AttitudeController
+from quadftc_pyomo.control.nmpc.factory import make_solver
 from quadftc_pyomo.control.nmpc.model import build_fault_model, build_healthy_model
-from quadftc_pyomo.control.nmpc.solvers import FEAS_TOL, make_solver
+from quadftc_pyomo.control.nmpc.solvers import FEAS_TOL
 from quadftc_pyomo.control.nmpc.sqp import QPSOL, RTI_STATUS
 from quadftc_pyomo.loop.simulation import Outcome, simulate
 from quadftc_pyomo.physics.params import FaultAllocation, QuadParams

@@ -12,7 +12,9 @@ from quadftc_pyomo.outputs.summary import SCHEMA_VERSION
 from quadftc_pyomo.reproduce import log_checks, with_attitude_rate_inversion
 from quadftc_pyomo.runner import run
 from quadftc_pyomo.spec.scenario import load_scenario
-from quadftc_pyomo.studies.claims.checks import CLAIM_FIELDS, claims_csv, paper_claims
+from quadftc_pyomo.studies.claims.checks import paper_claims
+from quadftc_pyomo.studies.claims.render import claims_csv
+from quadftc_pyomo.studies.claims.targets import CLAIM_FIELDS
 from quadftc_pyomo.studies.noise_study import clean_limits
 from quadftc_pyomo.studies.sweeps.holds import load_holds
 

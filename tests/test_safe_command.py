@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from quadftc_pyomo.control import allocation as al
-from quadftc_pyomo.control.nmpc import AttitudeController
+from quadftc_pyomo.control.nmpc.controller import AttitudeController
 from quadftc_pyomo.physics.params import FaultAllocation, QuadParams
 from quadftc_pyomo.spec.config import ControllerSettings, IpoptSettings
 

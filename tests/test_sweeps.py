@@ -176,7 +176,7 @@ def test_a_sweep_axis_naming_an_unknown_key_is_refused_before_any_case_runs(tmp_
 
 
 def test_the_committed_holds_follow_from_the_committed_rows():
-    from quadftc_pyomo.studies.claims.checks import ALPHA_TOL, RMS_TARGET_M
+    from quadftc_pyomo.studies.claims.targets import ALPHA_TOL, RMS_TARGET_M
     from quadftc_pyomo.studies.sweeps.choices import case_counts
     from quadftc_pyomo.studies.sweeps.holds import read_rows, summarise
 

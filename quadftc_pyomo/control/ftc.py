@@ -29,7 +29,7 @@ from ..physics.sensors import Measurement
 from ..spec.config import ControllerSettings, FDISettings, Rates, Scenario
 from .fdi import FDI, FDIOutput
 from .modes import DetectionEvent, Mode, ModeManager
-from .nmpc import AttitudeCommand, AttitudeController
+from .nmpc.controller import AttitudeCommand, AttitudeController
 from .position import PositionCommand, PositionController
 from .trajectory import RefPoint, make_trajectory
 

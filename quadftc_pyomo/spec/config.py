@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from ..control.nmpc.registry import SolverPath
 from ..physics.params import QuadParams
 from ..physics.rotor_model import TAU_M_MAX, RotorModelKind
 from .schema import (
@@ -42,7 +43,6 @@ from .schema import (
     key,
 )
 
-SolverPath = Literal["persistent", "rebuild", "sqp", "rti"]  # docs/nmpc.md, nmpc/solvers.PATHS
 TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemniscate"]
 FDIMode = Literal["paper", "observe", "oracle"]  # issue 10: the FTC, FDI off, the fault known
 InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone

@@ -19,7 +19,7 @@ import pandas as pd
 from ..loop.simulation import raise_if_interrupted, simulate
 from ..paper import ALPHA, ATTITUDE_PERIOD_S, FAULT_TIMES_S, STUCK_ROTOR
 from ..spec.config import Scenario
-from .claims.checks import ALPHA_TOL
+from .claims.targets import ALPHA_TOL
 
 GYRO_STD = (0.0, 1e-4, 1e-3, 5e-3)  # [rad/s] per sample
 FDI_HZ = (1000.0, 1.0 / ATTITUDE_PERIOD_S)  # Delta_FDI = 1 ms (the plant step), 10 ms (control)

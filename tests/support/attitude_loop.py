@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from quadftc_pyomo.control.nmpc import AttitudeCommand, AttitudeController
+from quadftc_pyomo.control.nmpc.controller import AttitudeCommand, AttitudeController
 from quadftc_pyomo.control.nmpc.model import W_matrix
 from quadftc_pyomo.paper import ATTITUDE_PERIOD_S
 from quadftc_pyomo.physics.params import QuadParams

@@ -22,9 +22,9 @@ from collections import OrderedDict
 
 from ...physics.params import QuadParams
 from ...spec.config import IpoptSettings, NMPCSettings
+from .factory import make_solver
 from .lag import lag_solver
 from .model import build_fault_model, build_healthy_model
-from .solvers import make_solver
 
 MAX_ENTRIES = 48
 """Solvers kept; the least recently used goes first (a sweep over weights or horizons)."""

@@ -72,7 +72,7 @@ class AttitudeController:
     ----------
     params : QuadParams
     settings : ControllerSettings
-        ``solver`` (a path of :data:`~quadftc_pyomo.control.nmpc.solvers.PATHS`), NMPC
+        ``solver`` (a path of :data:`~quadftc_pyomo.control.nmpc.registry.PATHS`), NMPC
         horizons and weights,
         IPOPT options.
     rotor : RotorModel, optional

@@ -15,8 +15,9 @@ import numpy as np
 
 from ...physics.params import QuadParams
 from ...spec.config import IpoptSettings, NMPCSettings
+from .factory import make_solver
 from .model import build_fault_model, build_healthy_model
-from .solvers import NMPCSolver, SolveResult, make_solver
+from .solvers import NMPCSolver, SolveResult
 
 
 class LagSolver:
@@ -25,7 +26,7 @@ class LagSolver:
     Parameters
     ----------
     inner : NMPCSolver
-        The path built by :func:`~quadftc_pyomo.control.nmpc.solvers.make_solver` on a
+        The path built by :func:`~quadftc_pyomo.control.nmpc.factory.make_solver` on a
         lag-aware model.
     """
 

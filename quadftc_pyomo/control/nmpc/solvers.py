@@ -127,7 +127,7 @@ class SolveResult:
 
 @runtime_checkable
 class NMPCSolver(Protocol):
-    """What the controller needs from a solve path (:func:`make_solver`).
+    """What the controller needs from a solve path (:func:`~.factory.make_solver`).
 
     ``info`` has at least ``path`` and ``route``; ``solve`` takes the measured
     angles and rates, the references, T_r [N], u(-1) and Omega_alpha^2 [rpm^2]
@@ -370,24 +370,3 @@ class PersistentSolver(CompiledSolver):
     def _judge(self, stats: dict, warm: bool) -> tuple[bool, bool, str]:
         status = stats["return_status"]
         return status in ACCEPTED, False, status
-
-
-PATHS = ("persistent", "rebuild", "sqp", "rti")
-"""Solve paths :func:`make_solver` builds."""
-
-
-def make_solver(
-    path: str, params: QuadParams, model: pyo.ConcreteModel, ipopt: IpoptSettings
-) -> NMPCSolver:
-    """The solve path ``path`` (one of :data:`PATHS`) for ``model``."""
-    if path == "persistent":
-        return PersistentSolver(params, model, ipopt)
-    if path == "rebuild":
-        from .rebuild import RebuildSolver
-
-        return RebuildSolver(params, model, ipopt)
-    if path in ("sqp", "rti"):
-        from .sqp import RtiSolver, SqpSolver
-
-        return (SqpSolver if path == "sqp" else RtiSolver)(params, model, ipopt)
-    raise ValueError(f"solver path must be one of {', '.join(PATHS)}; got {path!r}")

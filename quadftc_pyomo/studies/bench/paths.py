@@ -17,8 +17,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from ...control.nmpc.factory import make_solver
 from ...control.nmpc.model import build_fault_model, build_healthy_model
-from ...control.nmpc.solvers import make_solver
 from ...spec.config import NMPCSettings
 from .interface import PathSpec, SolvePath, StepOutcome
 from .sequence import Problem
@@ -27,7 +27,7 @@ FLOOR = "direct_casadi"
 """Reference path for the agreement check and the floor ratio."""
 
 PACKAGE_PATHS = ("rebuild", "persistent", "sqp", "rti")
-"""The package's own solve paths (:data:`quadftc_pyomo.control.nmpc.solvers.PATHS`)."""
+"""The package's own solve paths (:data:`quadftc_pyomo.control.nmpc.registry.PATHS`)."""
 
 PATH_NAMES = ("rebuild", "persistent", "sqp", "rti", "do-mpc", FLOOR)
 """Every path, in the order of the report."""

@@ -74,7 +74,7 @@ def problems_from_log(log: pd.DataFrame, params: QuadParams) -> list[Problem]:
 
     u(-1) of step k is the torque applied at step k-1 (columns
     ``tau_*_r``), zero at the first step, as
-    :class:`~quadftc_pyomo.control.nmpc.AttitudeController` does; under fault only
+    :class:`~quadftc_pyomo.control.nmpc.controller.AttitudeController` does; under fault only
     the roll and pitch entries are used (also at the switch).
     """
     ts = params.torque_scale

@@ -1,7 +1,7 @@
 """How each check of ``results/claims.md`` would fail (docs/claims.md, issue 11).
 
 Every row of the claims table can fail; this is what makes it fail, printed
-under the table by :func:`quadftc_pyomo.studies.claims.checks.claims_markdown`.
+under the table by :func:`quadftc_pyomo.studies.claims.render.claims_markdown`.
 """
 
 from __future__ import annotations

@@ -146,7 +146,7 @@ def summarise(fam: pd.DataFrame, ch: pd.DataFrame, alpha_tol: float, rms_target:
 def write_holds(folder: Path) -> dict:
     """Write ``holds.json``, ``holds.md`` and ``detection_delay.png`` into ``folder``."""
     from ...atomic import atomic_write_text
-    from ..claims.checks import ALPHA_TOL, RMS_TARGET_M
+    from ..claims.targets import ALPHA_TOL, RMS_TARGET_M
     from .choices import case_counts
     from .figure import delay_figure
     from .report import holds_markdown

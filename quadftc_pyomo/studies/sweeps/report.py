@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from ..claims.targets import SWEPT
 from ..family import A_LAT_BOUND, ALPHA_1_TOL
 
 
@@ -69,8 +70,6 @@ def with_sweeps(rows: list, holds: dict | None) -> list:
     ``holds`` is ``results/sweeps/holds.json``
     (:func:`quadftc_pyomo.studies.sweeps.holds.summarise`); without it the rows say so.
     """
-    from ..claims.checks import SWEPT
-
     out = []
     for r in rows:
         if r.id in SWEPT:

@@ -21,6 +21,27 @@ _EXPORTS = {
 __all__ = ["__version__", *_EXPORTS]
 
 
+def _moved(old: str, new: dict[str, object]):
+    """``__getattr__`` of a deprecated module path ``old``: each name of ``new`` (name ->
+    the module now holding it) is returned with a DeprecationWarning naming the new path.
+
+    The paths of before the layout by role (``quadftc_pyomo.simulation``, ...) are kept
+    this way for one release; see docs/architecture.md.
+    """
+
+    def getattr_(name: str):
+        if name not in new:
+            raise AttributeError(f"module {old!r} has no attribute {name!r}")
+        module = new[name]
+        import warnings
+
+        warnings.warn(f"{old}.{name} is deprecated: use {module.__name__}.{name}",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(module, name)
+
+    return getattr_
+
+
 def __getattr__(name: str):
     if name in _EXPORTS:
         import importlib

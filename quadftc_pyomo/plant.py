@@ -1,0 +1,6 @@
+"""Deprecated path: :mod:`quadftc_pyomo.physics.plant` (kept for one release, with a warning)."""
+
+from . import _moved
+from .physics import plant as _new
+
+__getattr__ = _moved(__name__, {n: _new for n in dir(_new) if not n.startswith("__")})

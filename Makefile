@@ -52,6 +52,7 @@ docs: $(STAMP)
 	$(PY) -m quadftc_pyomo.docgen.scenario_doc
 	$(PY) -m quadftc_pyomo.docgen.blocks
 	$(PY) -m quadftc_pyomo.docgen.equations
+	$(PY) -m quadftc_pyomo.docgen.architecture
 
 diagnose: $(STAMP)
 	$(PY) -m quadftc_pyomo diagnose

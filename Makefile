@@ -20,7 +20,7 @@ help:
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
 	@echo "make real-motors - rotor-lag study (results/real_motors.md, ~3 min on 2 cores)"
 	@echo "make campaign   - fault campaign campaigns/stuck_grid.yaml (results/campaigns/stuck_grid/)"
-	@echo "make sweeps     - issue 11: family and open choices, FDI ROC (results/sweeps/, results/fdi_roc.*; ~20 min)"
+	@echo "make sweeps     - where the claims hold: family and open choices, FDI ROC (results/sweeps/, results/fdi_roc.*; ~20 min)"
 	@echo "make mutants    - mutation testing, writes results/mutation.md (84 min from scratch; not for CI)"
 
 $(STAMP): pyproject.toml
@@ -76,7 +76,7 @@ campaign: $(STAMP)
 	$(PY) -m quadftc_pyomo campaign campaigns/stuck_grid.yaml --out results/campaigns/stuck_grid \
 		--compare-workers 40
 
-# issue 11 (docs/claims.md): campaigns resume; make reproduce reads results/sweeps/holds.json
+# docs/claims.md: campaigns resume; make reproduce reads results/sweeps/holds.json
 .PHONY: sweeps
 sweeps: $(STAMP)
 	$(PY) -m quadftc_pyomo.studies.sweeps --out results --workers 2
@@ -87,7 +87,7 @@ real-motors: $(STAMP)
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
 
-# ---- mutation testing (issue 13): not for CI; 84 min from scratch, less when build/mutation is kept (incremental); writes results/mutation.md
+# ---- mutation testing (docs/testing.md): not for CI; 84 min from scratch, less when build/mutation is kept (incremental); writes results/mutation.md
 MUT_STAMP := $(VENV)/.installed-mutation
 MUT_DIR   := build/mutation
 MUT_TREE  := quadftc_pyomo tests scenarios campaigns examples docs results README.md Makefile pyproject.toml

@@ -1,5 +1,5 @@
 # Where does the paper's FTC work? Every rotor stuck at every value, at three
-# moments of the flight, against both baselines (issue 10, docs/campaign.md).
+# moments of the flight, against both baselines (docs/campaign.md).
 # 4 rotors x 21 stuck values x 3 fault times x 3 baselines = 756 cases.
 name: stuck_grid
 description: >-

@@ -1,4 +1,4 @@
-"""Bounded input (issue 9): every class of bad scenario file gives exit 2 and one line.
+"""Bounded input: every class of bad scenario file gives exit 2 and one line.
 
 Classes: numbers at every numeric key (non-finite, beyond the float range,
 beyond Python's int parser, wrong type), ranges and sanity bounds, near-zero

@@ -1,4 +1,4 @@
-"""Property-based: malformed scenario files always give exit 2 and one line (issue 9).
+"""Property-based: malformed scenario files always give exit 2 and one line.
 
 A valid, fully resolved scenario is mutated at a random place into something
 that breaks the schema for certain: a value of the wrong type or out of range

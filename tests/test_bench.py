@@ -46,7 +46,7 @@ interpreter start per solve: slow tier; tests/test_nmpc_executable.py keeps one 
 tier), do-mpc needs the ``bench`` extra (the extras tier, which CI runs)."""
 
 AGREE_TOL = {"sqp": 1e-6, "rti": 5e-3}
-"""|u - u_floor| per case where not :data:`TOL`: sqp to issue 12's 1e-6; rti is one SQP
+"""|u - u_floor| per case where not :data:`TOL`: sqp to 1e-6 (docs/benchmark.md); rti is one SQP
 iteration per step, not converged by design (up to 1.1e-3 measured on alpha_change,
 docs/benchmark.md), and only its cold first step is converged."""
 
@@ -339,4 +339,4 @@ def test_loop_split_reports_every_block_and_the_target():
     assert (df["attitude_s"] >= df["nmpc_s"]).all()
     assert np.allclose(df["outside_s"] + df["attitude_s"], df["wall_s"])
     text = markdown(df)
-    assert "Target (issue 12)" in text and ("**met**" in text or "**not met**" in text)
+    assert "Target (docs/benchmark.md)" in text and ("**met**" in text or "**not met**" in text)

@@ -1,4 +1,4 @@
-"""The trajectory family of issue 11: every member meets the paper's constraints.
+"""The trajectory family: every member meets the paper's constraints.
 
 The paper fixes a feasible smooth 4 s flight with psi_r = 0 and rotor 4 at
 0.66 Omega_max when it sticks at 2.5 s. Open loop: the thrust asked for at

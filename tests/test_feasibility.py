@@ -1,4 +1,4 @@
-"""Feasibility (issue 10 items 0, 4): demand of a reference, (21) and (23) ranges, refusal.
+"""Feasibility: demand of a reference, (21) and (23) ranges, refusal.
 
 Analytic layer, no solver: hover identities, hand computations of (23) written
 out here from M of (6) (not through FaultAllocation), and the FL inversion

@@ -1,6 +1,6 @@
 """The ``sqp`` and ``rti`` solve paths: agreement with IPOPT, the RTI acceptance rule, closed loop.
 
-Tolerances: issue 12 asks the converged SQP for the first-stage torques of
+Tolerances: docs/benchmark.md asks the converged SQP for the first-stage torques of
 IPOPT to 1e-6 (scaled units) on every step and for the same detections; RTI
 is not converged by design and is held to feasibility of its linear rows only.
 """
@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 P = QuadParams()
 IP = IpoptSettings()
 OA = (0.66 * P.Omega_max) ** 2
-SQP_TOL = 1e-6  # issue 12: first-stage torques within 1e-6 of IPOPT (scaled)
+SQP_TOL = 1e-6  # docs/benchmark.md: first-stage torques within 1e-6 of IPOPT (scaled)
 REFS = {"healthy": np.tile([0.15, -0.1, 0.05], (12, 1)), "fault": np.tile([0.1, -0.05], (12, 1))}
 SETTINGS = {"healthy": healthy_nmpc_defaults(), "fault": fault_nmpc_defaults()}
 

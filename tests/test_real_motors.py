@@ -1,4 +1,4 @@
-"""Rotor dynamics (issue 14): the lag, the plant with it, the lag-aware NMPC model and FDI."""
+"""Rotor dynamics: the lag, the plant with it, the lag-aware NMPC model and FDI."""
 
 from __future__ import annotations
 

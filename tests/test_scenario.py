@@ -233,7 +233,7 @@ BAD = [
     ("python_tag", "name: !!python/object:os.system a\nduration: 4\n",
      ["YAML error at line 1", "python/object"]),
     ("missing_file", None, ["file not found"]),
-    # issue 9: bounded input, YAML 1.2 typing, schema_version
+    # bounded input, YAML 1.2 typing, schema_version
     ("rate_huge", "name: a\nduration: 4\nrates: {plant_hz: 1e9}\n",
      ["rates.plant_hz", "at most 1e+06 Hz"]),
     ("rate_near_zero", "name: a\nduration: 4\nrates: {position_hz: 1e-320}\n",
@@ -257,7 +257,7 @@ BAD = [
      ["schema_version", f"schema version {SCHEMA_VERSION + 1}", f"up to {SCHEMA_VERSION}",
       "update the package"]),
     ("nul_byte", "name: a\x00\nduration: 4\n", ["unacceptable character #x0000"]),
-    # issue 10: vehicle, trajectory kinds, feasibility
+    # vehicle, trajectory kinds, feasibility
     ("vehicle_mass_zero", "name: a\nduration: 4\nvehicle: {m: 0}\n", ["vehicle.m", "(0, inf) kg"]),
     ("vehicle_omega_huge", "name: a\nduration: 4\nvehicle: {Omega_max: 1.0e7}\n",
      ["vehicle.Omega_max", "at most 1e+06 rpm"]),

@@ -1,4 +1,4 @@
-"""Issue 11 sweeps: claim tests per row, conditions, C9/C10 log checks, the ROC counting.
+"""Sweeps: claim tests per row, conditions, C9/C10 log checks, the ROC counting.
 
 Hand-made rows, logs and residual series; no number here comes from a run,
 except the committed-results tests at the end, which recompute the tables

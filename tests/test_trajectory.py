@@ -135,7 +135,7 @@ def test_bad_settings_are_rejected(settings, duration, match):
         make_trajectory(settings, duration)
 
 
-# ------------------------------------------------ the other kinds (issue 10)
+# ------------------------------------------------ the other kinds
 KINDS = {
     "steps": TrajectorySettings("steps", {"start": (0.5, -0.5, 1.0), "moves": (
         StepMove("x", 0.0, 1.5, 0.4), StepMove("z", 0.5, 2.0, -0.3),

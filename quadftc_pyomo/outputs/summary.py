@@ -5,12 +5,12 @@ added, removed or renamed):
 
 - 1 (unversioned): the NMPC timing of the fault mode was ``nmpc.faulty``.
 - 2: ``schema_version`` added; ``nmpc.faulty`` renamed ``nmpc.fault``, the mode's
-  name in the controller (issue 8). No other key or value changed.
+  name in the controller. No other key or value changed.
 - 3: ``time_split_s`` added (wall time per block of the loop, setup apart);
   ``outcome`` may also be ``degraded`` or ``error``, explained by
   ``outcome_detail``; non-finite figures are ``null``, listed under
-  ``undefined`` (docs/outputs.md, issue 9).
-- 4: ``fdi.enabled`` renamed ``fdi.mode`` (``paper`` | ``observe`` | ``oracle``; issue 10).
+  ``undefined`` (docs/outputs.md).
+- 4: ``fdi.enabled`` renamed ``fdi.mode`` (``paper`` | ``observe`` | ``oracle``).
 """
 
 from __future__ import annotations

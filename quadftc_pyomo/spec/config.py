@@ -44,7 +44,7 @@ from .schema import (
 )
 
 TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemniscate"]
-FDIMode = Literal["paper", "observe", "oracle"]  # issue 10: the FTC, FDI off, the fault known
+FDIMode = Literal["paper", "observe", "oracle"]  # the FTC, the FDI only observing, the fault known
 InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
 CostReading = Literal["d4", "literal"]  # D4: two readings of the cost (19), (28)
 HOLD = "hold"
@@ -279,7 +279,7 @@ class ControllerSettings:
     """Attitude and position control settings."""
 
     solver: SolverPath = field(default="persistent", metadata=key(
-        Choice.of(SolverPath), source="docs/nmpc.md: solve paths (sqp, rti: issue 12)"))
+        Choice.of(SolverPath), source="docs/nmpc.md: solve paths"))
     cost_reading: CostReading = field(default="d4", metadata=key(
         Choice.of(CostReading), source="docs/nmpc.md D4 (paper (19), (28) are ambiguous)",
         doc="`d4`: state cost s = 1..N, increments from the torque applied before u(-1); "
@@ -299,11 +299,11 @@ class ControllerSettings:
         Choice.of(RotorModelKind),
         doc="rotors the NMPCs and the FDI assume: `instant` (the paper's (7)) or `lag` (a "
             "first-order lag of time constant `tau_m`; needs a healthy horizon >= 10; "
-            "docs/real_motors.md)", source="paper (7); issue 14"))
+            "docs/real_motors.md)", source="paper (7); docs/real_motors.md"))
     tau_m: float | str = field(default="vehicle", metadata=key(
         OrWord(Number(0.0, TAU_M_MAX, unit="s"), "vehicle", "the assumed time constant"),
         doc="motor time constant the controller assumes with `rotor_model: lag`; `vehicle`: "
-            "the plant's `vehicle.tau_m`", source="issue 14"))
+            "the plant's `vehicle.tau_m`", source="docs/real_motors.md"))
 
     def assumed_tau_m(self, vehicle: VehicleSettings) -> float:
         """The motor time constant the controller assumes [s]."""
@@ -320,7 +320,7 @@ def _enabled_replaced(value: Any) -> str:
 
 @dataclass(frozen=True)
 class FDISettings:
-    """FDI module (29)-(43) and what its decisions do (issue 10: the baselines)."""
+    """FDI module (29)-(43) and what its decisions do (and the baselines of docs/campaign.md)."""
 
     mode: FDIMode = field(default="paper", metadata=key(
         Choice.of(FDIMode), source="the paper",

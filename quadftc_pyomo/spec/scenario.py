@@ -72,7 +72,7 @@ lag-aware NMPC diverges at tau_m = 50 ms whatever its weights (docs/real_motors.
 
 def check_rotor_model(sc: Scenario) -> tuple[str, str] | None:
     """(key, problem) when ``rotor_model: lag`` has no positive time constant or too short
-    a horizon (before the run, issue 14)."""
+    a horizon (before the run, docs/real_motors.md)."""
     ctrl = sc.controller
     if ctrl.rotor_model != "lag":
         if ctrl.tau_m != "vehicle":

@@ -1,4 +1,4 @@
-"""A family of plausible paper flights (issue 11, docs/claims.md).
+"""A family of plausible paper flights (docs/claims.md).
 
 The paper fixes only: a feasible smooth trajectory over 4 s with psi_r = 0,
 and rotor 4 at 0.66 Omega_max when it sticks at 2.5 s (then 0.68 from 3 s).

@@ -1,4 +1,4 @@
-"""Real-motors study (issue 14): the scheme against a first-order rotor lag tau_m.
+"""Real-motors study: the scheme against a first-order rotor lag tau_m.
 
 The package's plant with rotor dynamics (``Plant(tau_m=...)``) flies the
 paper's scenarios (``nominal``, ``alpha_change``) under three controllers:

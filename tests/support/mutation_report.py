@@ -9,7 +9,7 @@ BUILD_DIR is the folder ``mutmut run`` ran in (it holds ``mutants/``). Per modul
 - *score*: (killed + timeout) / (checked - equivalent), mutmut's own count of caught
   mutants (a timeout ends the run of the suite) with the survivors argued equivalent
   in :data:`tests.support.mutation_notes.NOTES` (a note starting "equivalent:") set
-  aside. This is the figure of issue 13's 95 % target.
+  aside. This is the figure of the 95 % target (docs/testing.md).
 
 Each mutant that is not killed gets its one-line note, or is flagged as not argued yet.
 """

@@ -1,4 +1,4 @@
-"""Where a whole closed-loop run spends its time, per solve path (issue 12 item 4).
+"""Where a whole closed-loop run spends its time, per solve path.
 
 The same scenario is flown on the ``persistent`` (IPOPT), ``sqp`` and ``rti``
 paths, in rotating order over a few rounds, and each run's wall-time split
@@ -67,7 +67,7 @@ def markdown(df: pd.DataFrame) -> str:
     if ratios:
         worst, mid = max(ratios), float(np.median(ratios))
         verdict = "met" if mid <= TARGET else "not met"
-        lines += ["", f"Target (issue 12): a run on `sqp` spends at most {TARGET:g} x the "
+        lines += ["", f"Target (docs/benchmark.md): a run on `sqp` spends at most {TARGET:g} x the "
                       f"`persistent` run's NMPC time outside the NMPC, in the same round: "
                       f"median ratio {mid:.2f}, worst {worst:.2f} over {len(ratios)} rounds "
                       f"-- **{verdict}**."]  # fmt: skip

@@ -20,7 +20,7 @@ PERIOD_MS = 1e3 * ATTITUDE_PERIOD_S
 """Sampling period of the attitude NMPC [ms] (:data:`quadftc_pyomo.paper.ATTITUDE_PERIOD_S`)."""
 
 FAST_PERIOD_MS = 2.5
-"""Period of a 400 Hz attitude loop, a common autopilot rate [ms] (issue 12)."""
+"""Period of a 400 Hz attitude loop, a common autopilot rate [ms]."""
 
 U_TOL = 1e-5
 """Accepted first-stage torque disagreement with the floor [scaled units] (IPOPT tol 1e-8)."""
@@ -310,10 +310,11 @@ def targets(df: pd.DataFrame) -> list[str]:
 
 
 SQP_U_TOL = 1e-6
-"""Target of issue 12: sqp's first-stage torques within this of IPOPT's (scaled units)."""
+"""Target (docs/benchmark.md): sqp's first-stage torques within this of IPOPT's (scaled units)."""
 
 SQP_RATIO, RTI_RATIO, SQP_FAST_SHARE = 0.3, 0.2, 1e-3
-"""Targets of issue 12: median / persistent median of sqp and rti; sqp's share over 2.5 ms."""
+"""Targets (docs/benchmark.md): median / persistent median of sqp and rti; sqp's share
+over 2.5 ms."""
 
 
 def _met(ok: bool) -> str:
@@ -321,7 +322,7 @@ def _met(ok: bool) -> str:
 
 
 def _sqp_targets(sc: pd.DataFrame, kind: str) -> list[str]:
-    """Issue 12's targets for ``sqp`` and ``rti`` (scenario horizons, same run)."""
+    """The targets for ``sqp`` and ``rti`` (scenario horizons, same run)."""
     out = []
     pers = sc.loc[("persistent", kind)].median_ms
     if ("sqp", kind) in sc.index:

@@ -1,6 +1,6 @@
 """Simulation against analysis: the feasibility boundary, harmless faults, disagreements.
 
-For each case, :mod:`quadftc_pyomo.studies.feasibility` (item 0 of issue 10) gives
+For each case, :mod:`quadftc_pyomo.studies.feasibility` gives
 the range of stuck values alpha for which the trajectory's thrust and torque
 demand from the fault to the end is reachable by the three healthy rotors
 inside [0, Omega_max] under (23)-(25) (``alpha_range``), and whether the

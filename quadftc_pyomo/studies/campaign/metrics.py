@@ -1,7 +1,7 @@
 """One campaign row per case: the run's outcome, and metrics reported beside it.
 
 The outcome is the run's own (:class:`~quadftc_pyomo.loop.outcome.Outcome`); the
-campaign adds metrics, never outcomes (issue 9). **Loss of control**
+campaign adds metrics, never outcomes. **Loss of control**
 (docs/campaign.md): at some attitude step at or after the first fault, the
 position error exceeds :data:`LOC_POS_ERROR` or the roll or pitch exceeds
 :data:`LOC_TILT`; a run stopped as ``diverged`` (5 m, 80 deg, or a state that

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 from ...paper import ATTITUDE_PERIOD_S
 
 ALPHA_TOL = 0.01
-"""Stuck-value estimate within this of the truth: this package's target (issue 4),
+"""Stuck-value estimate within this of the truth: this package's target,
 not a number of the paper (which shows the estimate on Fig. 3 only)."""
 
 RMS_TARGET_M = 0.05
-"""RMS position error [m] taken as "tracking kept": this package's target (issue 4);
+"""RMS position error [m] taken as "tracking kept": this package's target;
 the paper shows the tracking on Fig. 6 without a number."""
 
 PERIOD_MS = 1e3 * ATTITUDE_PERIOD_S

@@ -1,4 +1,4 @@
-"""Issue 11: the open choices swept, checks that can fail, and sensor noise.
+"""Where the claims hold: the open choices swept, checks that can fail, and sensor noise.
 
 * :mod:`.choices` -- the campaigns over the trajectory family and the open choices;
 * :mod:`.holds` -- shares of the family and "holds when" conditions per claim;

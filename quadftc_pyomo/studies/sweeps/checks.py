@@ -1,4 +1,4 @@
-"""Checks of C9 and C10 on a run's ``log.csv`` that can fail (issue 11, docs/claims.md).
+"""Checks of C9 and C10 on a run's ``log.csv`` that can fail (docs/claims.md).
 
 * :func:`clip_report` (C10): recomputes every squared speed reference *before*
   the final clip of ``allocation.speeds_from_sq`` from the logged thrust and

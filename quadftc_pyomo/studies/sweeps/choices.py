@@ -1,4 +1,4 @@
-"""The open choices swept with the campaign engine (issue 11 item 2, docs/claims.md).
+"""The open choices swept with the campaign engine (docs/claims.md).
 
 Two campaigns on the paper's scenario (``scenarios/alpha_change.yaml``, both
 fault events), run by ``make sweeps`` into ``results/sweeps/<name>/``:
@@ -81,7 +81,7 @@ def family_campaign(base: dict, source: str = "sweeps: claims_family"):
     :class:`~quadftc_pyomo.studies.campaign.spec.Campaign`."""
     return campaign_from_dict({
         "name": "claims_family", "base": base,
-        "description": "The trajectory family (issue 11) at today's choices.",
+        "description": "The trajectory family at today's choices.",
         "axes": {"trajectory": trajectory_axis(family_grid())}}, source)
 
 
@@ -90,7 +90,7 @@ def choices_campaign(base: dict, source: str = "sweeps: claims_choices"):
     fam = members(A_LATS, (0.0,), ("climb",))
     return campaign_from_dict({
         "name": "claims_choices", "base": base,
-        "description": "The open choices of issue 11 over the lateral acceleration at the fault.",
+        "description": "The open choices over the lateral acceleration at the fault.",
         "axes": {"trajectory": trajectory_axis(fam),
                  "fdi.beta": list(BETAS),
                  "variant": {k: _q_variant(q) for k, q in Q_DTAU.items()},

@@ -1,4 +1,4 @@
-"""How each check of ``results/claims.md`` would fail (docs/claims.md, issue 11).
+"""How each check of ``results/claims.md`` would fail (docs/claims.md).
 
 Every row of the claims table can fail; this is what makes it fail, printed
 under the table by :func:`quadftc_pyomo.studies.claims.render.claims_markdown`.

@@ -1,6 +1,6 @@
 """FDI under measurement errors: false alarms and detection delay over beta x noise level.
 
-Issue 11 item 4, extending ``results/noise_study.md`` (gyro noise only). Every
+Extends ``results/noise_study.md`` (gyro noise only). Every
 flight runs with ``fdi.mode: observe`` (the FDI computes and is logged, never
 switches), so the flight does not depend on beta or on the residual filter and
 one flight gives the FDI's decisions for every beta and filter: they are

@@ -1,8 +1,9 @@
 """The paper's reported values, in one place, each with where the paper states it.
 
 Every comparison with the paper (claims, summaries, benchmark, studies) imports
-these names; no module repeats the numbers. Section numbers refer to
-``shared/paper/hierarchical-ftc-quadcopter-stuck-rotor.md``. The vehicle's
+these names; no module repeats the numbers. Section numbers refer to the paper,
+*Hierarchical Control of a Quadcopter under Stuck Actuator Fault*
+(docs/paper_reading.md). The vehicle's
 constants (Sec. 4) are in :mod:`quadftc_pyomo.physics.params`; Table 2's NMPC settings are
 the defaults of :mod:`quadftc_pyomo.spec.config`.
 """

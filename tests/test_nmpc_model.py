@@ -116,7 +116,7 @@ def test_fault_yaw_torque_is_26(fault):
     m.Omega_alpha_sq = Oa
     m.u[0, 0].set_value(tau2[0] / P.torque_scale[0])
     m.u[0, 1].set_value(tau2[1] / P.torque_scale[1])
-    # (26) with the identity of NOTES.md: 4 M_{4,i} + M_{4,!i} Mhat_!i^-1 u_hat
+    # (26) with the identity of docs/paper_reading.md: 4 M_{4,i} + M_{4,!i} Mhat_!i^-1 u_hat
     pred = 4.0 * fa.M4_i * Oa + fa.M4_not_i @ fa.M_hat_not_i_inv @ np.r_[T, tau2]
     m.u_psi[0].set_value(pred / P.torque_scale[2])
     assert pyo.value(m.yaw_torque[0].body) == pytest.approx(0.0, abs=1e-9)

@@ -20,7 +20,7 @@ def test_hover_speeds_give_weight_and_zero_torque():
 
 
 def test_hover_is_about_two_thirds_of_max_speed():
-    # NOTES.md: Omega_hover ~ 14.7e3 rpm ~ 0.67 Omega_max (D1, rpm units)
+    # docs/paper_reading.md: Omega_hover ~ 14.7e3 rpm ~ 0.67 Omega_max (D1, rpm units)
     assert P.Omega_hover == pytest.approx(14741.4, abs=0.5)
     assert P.Omega_hover / P.Omega_max == pytest.approx(0.670, abs=1e-3)
 
@@ -43,7 +43,7 @@ def test_notation_12_13(i):
 
 @pytest.mark.parametrize("i", [1, 2, 3, 4])
 def test_yaw_coefficient_of_26_is_four_M4i(i):
-    # NOTES.md: M_{4,i} - M_{4,!i} Mhat_!i^-1 Mhat_i = 4 M_{4,i} for every i
+    # docs/paper_reading.md: M_{4,i} - M_{4,!i} Mhat_!i^-1 Mhat_i = 4 M_{4,i} for every i
     fa = FaultAllocation.for_rotor(P, i)
     lhs = fa.M4_i - fa.M4_not_i @ fa.M_hat_not_i_inv @ fa.M_hat_i
     assert lhs == pytest.approx(4.0 * fa.M4_i, rel=1e-12)

@@ -1,7 +1,7 @@
 """Feedback-linearising position controller (17) (high level of Fig. 1).
 
 The paper only cites this controller (Nguyen et al., 2018). We use the usual
-inversion of (1b)-(2) for a virtual acceleration v (../shared/paper/NOTES.md):
+inversion of (1b)-(2) for a virtual acceleration v (docs/position_controller.md):
 with the PD law
 
     v = acc_r + kp (xi_r - xi) + kd (v_r - v_xi),

@@ -1,7 +1,7 @@
 """Physical parameters of the quadcopter (paper Sec. 4) and derived matrices.
 
 Rotor speeds are in rpm throughout, as in the paper: K_T and b are the
-Crazyflie 2.x coefficients in rpm units (see ``../shared/paper/NOTES.md``).
+Crazyflie 2.x coefficients in rpm units (docs/decisions.md D1, docs/paper_reading.md).
 Squared rotor speeds are therefore in rpm^2 and the configuration matrix M of
 (6) maps rpm^2 to [N, N m, N m, N m].
 """

@@ -55,4 +55,5 @@ def test_the_tracker_pattern_finds_what_it_should():
     word = "issue"  # spelled apart, so that this file does not match itself
     assert TRACKER.search(f"Target ({word} 12): a run") and TRACKER.search(f"{word}s 9 and 10")
     assert TRACKER.search(f"{word.title()} #3")
-    assert not TRACKER.search(f"a known {word} with the solver") and not TRACKER.search(f"t{word} 3")
+    assert not TRACKER.search(f"a known {word} with the solver")
+    assert not TRACKER.search(f"t{word} 3")

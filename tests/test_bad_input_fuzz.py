@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from quadftc_pyomo import cli
-from quadftc_pyomo.spec import config
+from quadftc_pyomo.spec import config, kinds
 from quadftc_pyomo.spec.scenario import (
     SCHEMA,
     dump_scenario,
@@ -191,6 +191,6 @@ def test_valid_values_round_trip_through_config_yaml(tmp_path_factory, desc, see
 
 
 def test_choices_cover_every_literal():  # the fuzzer's CHOICES must know every valid word
-    lits = get_args(config.SolverPath) + get_args(config.TrajectoryKind) + get_args(
-        config.InversionRate) + get_args(config.FDIMode)
-    assert set(lits) | {config.HOLD} == CHOICES
+    lits = get_args(config.SolverPath) + get_args(kinds.TrajectoryKind) + get_args(
+        kinds.InversionRate) + get_args(kinds.FDIMode)
+    assert set(lits) | {kinds.HOLD} == CHOICES

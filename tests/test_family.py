@@ -18,8 +18,8 @@ import pytest
 from quadftc_pyomo.control.trajectory import hover_equivalent_speeds, make_trajectory
 from quadftc_pyomo.loop.simulation import simulate
 from quadftc_pyomo.physics.params import QuadParams
-from quadftc_pyomo.spec.config import TrajectorySettings
 from quadftc_pyomo.spec.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+from quadftc_pyomo.spec.trajectories import TrajectorySettings
 from quadftc_pyomo.studies.family import (
     A_LAT_BOUND,
     ALPHA_1_TOL,

@@ -16,7 +16,7 @@ from quadftc_pyomo.control.trajectory import make_trajectory
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.physics.plant import dynamics
 from quadftc_pyomo.physics.state import make_state
-from quadftc_pyomo.spec.config import StepMove, TrajectorySettings
+from quadftc_pyomo.spec.trajectories import StepMove, TrajectorySettings
 from quadftc_pyomo.studies import feasibility as fe
 
 P = QuadParams()

@@ -6,7 +6,8 @@ import pytest
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.physics.plant import Plant, dynamics, rk4_step, rotor_speeds
 from quadftc_pyomo.physics.state import ETA, OMEGA, POS, VEL, make_state
-from quadftc_pyomo.spec.config import HOLD, FaultEvent
+from quadftc_pyomo.spec.config import FaultEvent
+from quadftc_pyomo.spec.kinds import HOLD
 
 P = QuadParams()
 WMAX = P.Omega_max

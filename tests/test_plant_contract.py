@@ -13,7 +13,8 @@ import pytest
 
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.physics.plant import Plant, rotor_speeds
-from quadftc_pyomo.spec.config import HOLD, FaultEvent
+from quadftc_pyomo.spec.config import FaultEvent
+from quadftc_pyomo.spec.kinds import HOLD
 
 P = QuadParams()
 X0 = np.zeros(12)

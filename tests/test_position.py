@@ -7,7 +7,8 @@ from quadftc_pyomo.control.position import PositionController, invert_accelerati
 from quadftc_pyomo.control.trajectory import RefPoint, make_trajectory
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.physics.state import make_state
-from quadftc_pyomo.spec.config import PositionGains, TrajectorySettings
+from quadftc_pyomo.spec.config import PositionGains
+from quadftc_pyomo.spec.trajectories import TrajectorySettings
 
 P = QuadParams()
 GAINS = PositionGains()

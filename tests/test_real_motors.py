@@ -22,7 +22,8 @@ from quadftc_pyomo.physics.rotor_model import (
     mean_weight,
 )
 from quadftc_pyomo.physics.state import NX
-from quadftc_pyomo.spec.config import HOLD, FaultEvent, healthy_nmpc_defaults
+from quadftc_pyomo.spec.config import FaultEvent, healthy_nmpc_defaults
+from quadftc_pyomo.spec.kinds import HOLD
 
 P = QuadParams()
 

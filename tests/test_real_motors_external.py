@@ -16,7 +16,8 @@ import pytest
 from quadftc_pyomo import FaultTolerantController, Measurement, QuadParams
 from quadftc_pyomo.control.trajectory import make_trajectory
 from quadftc_pyomo.physics.rotor_model import RotorModel
-from quadftc_pyomo.spec.config import ControllerSettings, FDISettings, Rates, TrajectorySettings
+from quadftc_pyomo.spec.config import ControllerSettings, FDISettings, Rates
+from quadftc_pyomo.spec.trajectories import TrajectorySettings
 from quadftc_pyomo.studies.real_motors import LAG_HORIZON
 
 

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from quadftc_pyomo.errors import ScenarioError
-from quadftc_pyomo.spec.config import HOLD, FaultEvent, Scenario
+from quadftc_pyomo.spec.config import FaultEvent, Scenario
+from quadftc_pyomo.spec.kinds import HOLD
 from quadftc_pyomo.spec.scenario import (
     SCHEMA_VERSION,
     dump_scenario,

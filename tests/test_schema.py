@@ -13,8 +13,9 @@ import yaml
 
 from quadftc_pyomo.docgen import scenario_doc
 from quadftc_pyomo.errors import ScenarioError
-from quadftc_pyomo.spec import config
-from quadftc_pyomo.spec.config import TRAJECTORY_PARAMS, Scenario, TrajectoryKind
+from quadftc_pyomo.spec import config, kinds, trajectories
+from quadftc_pyomo.spec.config import Scenario
+from quadftc_pyomo.spec.kinds import TrajectoryKind
 from quadftc_pyomo.spec.scenario import (
     SCHEMA,
     SCHEMA_VERSION,
@@ -24,6 +25,7 @@ from quadftc_pyomo.spec.scenario import (
     scenario_to_dict,
 )
 from quadftc_pyomo.spec.schema import Bound, Checker, Choice, Number, PerAxis, Section, key, walk
+from quadftc_pyomo.spec.trajectories import TRAJECTORY_PARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -62,11 +64,11 @@ def _sections(sec: Section):
 
 
 def test_literal_types_are_the_choices():
-    fields = {f.name: f for f in dataclasses.fields(config.TrajectorySettings)}
+    fields = {f.name: f for f in dataclasses.fields(trajectories.TrajectorySettings)}
     assert fields["kind"].metadata["key"].check.options == get_args(TrajectoryKind)
     assert tuple(TRAJECTORY_PARAMS) == get_args(TrajectoryKind)  # every kind has its params
     pos = {f.name: f for f in dataclasses.fields(config.PositionGains)}
-    assert pos["inversion"].metadata["key"].check.options == get_args(config.InversionRate)
+    assert pos["inversion"].metadata["key"].check.options == get_args(kinds.InversionRate)
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)

@@ -12,7 +12,7 @@ from quadftc_pyomo.control.trajectory import (
 )
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.physics.state import NX
-from quadftc_pyomo.spec.config import StepMove, TrajectorySettings, Waypoint
+from quadftc_pyomo.spec.trajectories import StepMove, TrajectorySettings, Waypoint
 from quadftc_pyomo.studies.feasibility import check_flyable, time_grid
 
 P = QuadParams()

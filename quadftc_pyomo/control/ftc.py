@@ -27,6 +27,7 @@ from ..physics.params import QuadParams
 from ..physics.rotor_model import INSTANT, RotorModel, RotorPredictor
 from ..physics.sensors import Measurement
 from ..spec.config import ControllerSettings, FDISettings, Rates, Scenario
+from ..spec.rules import integer_ratio
 from .fdi import FDI, FDIOutput
 from .modes import DetectionEvent, Mode, ModeManager
 from .nmpc.controller import AttitudeCommand, AttitudeController
@@ -38,10 +39,10 @@ TIME_TOL = 1e-3
 
 
 def steps_per(plant_hz: float, rate_hz: float) -> int:
-    """Plant steps per period of a block running at ``rate_hz`` (an integer, or ValueError)."""
-    ratio = plant_hz / rate_hz
-    k = int(round(ratio))
-    if k < 1 or abs(ratio - k) > 1e-9:
+    """Plant steps per period of a block running at ``rate_hz`` (an integer, or ValueError);
+    the scenario's rule :func:`~quadftc_pyomo.spec.rules.integer_ratio`."""
+    k = integer_ratio(plant_hz, rate_hz)
+    if k is None:
         raise ValueError(f"plant rate {plant_hz} Hz is not a multiple of {rate_hz} Hz")
     return k
 

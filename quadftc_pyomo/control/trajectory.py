@@ -29,7 +29,8 @@ import numpy as np
 
 from ..physics.params import QuadParams
 from ..physics.state import make_state
-from ..spec.config import POSITION_AXES, TRAJECTORY_PARAMS, StepMove, TrajectorySettings, Waypoint
+from ..spec.kinds import POSITION_AXES
+from ..spec.trajectories import TRAJECTORY_PARAMS, StepMove, TrajectorySettings, Waypoint
 
 # ------------------------------------------------------------ the paper trajectory
 PAPER_START = (0.0, 0.0, 1.0)

@@ -17,7 +17,7 @@ from dataclasses import MISSING
 from typing import Any
 
 from ..atomic import REPO_ROOT
-from ..spec.config import MAX_DURATION
+from ..spec.kinds import MAX_DURATION
 from ..spec.scenario import MAX_FILE_BYTES, RUN_COSTS, SCHEMA
 from ..spec.schema import Number, Row, walk
 from ..spec.schema.yaml12 import MAX_DEPTH

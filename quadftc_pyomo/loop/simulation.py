@@ -33,7 +33,8 @@ from ..physics import state as S
 from ..physics.params import QuadParams
 from ..physics.plant import Plant
 from ..physics.sensors import Sensor
-from ..spec.config import HOLD, FaultEvent, Scenario
+from ..spec.config import FaultEvent, Scenario
+from ..spec.kinds import HOLD
 from ..stops import StopGuard, StopRequested
 from .logs import FDI_COLUMNS, LOG_COLUMNS, control_row, fdi_frame
 from .outcome import MAX_POS_ERROR, MAX_TILT, Outcome, exit_check, grade

@@ -23,7 +23,8 @@ import math
 
 import numpy as np
 
-from ..spec.config import HOLD, FaultEvent
+from ..spec.config import FaultEvent
+from ..spec.kinds import HOLD
 from .params import ROTORS, QuadParams
 from .rotor_model import check_tau_m, lag_speeds, mean_sq_speeds
 from .state import NX
@@ -192,7 +193,7 @@ class Plant:
         Integration step [s] (default 1e-3, i.e. 1 kHz).
     speeds0 : array_like, shape (4,), optional
         Actual rotor speeds before the first step [rpm]; default hover speed on
-        every rotor. They are what a :data:`~quadftc_pyomo.spec.config.HOLD` fault
+        every rotor. They are what a :data:`~quadftc_pyomo.spec.kinds.HOLD` fault
         sticks to if it happens before the first step.
     tau_m : float, optional
         Motor time constant [s] of the first-order rotor lag, in

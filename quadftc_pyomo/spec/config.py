@@ -1,4 +1,4 @@
-"""Configuration dataclasses shared by all blocks, and the scenario schema they declare.
+"""The scenario's settings: one frozen dataclass per section, each key declared once.
 
 A scenario YAML file (see :mod:`quadftc_pyomo.spec.scenario` and docs/scenario.md)
 loads into :class:`Scenario`; every block takes only the part it needs.
@@ -8,10 +8,13 @@ silent, the documented choices of docs/decisions.md.
 Each YAML key is declared once, in its field's metadata (``key(...)``): type,
 allowed range, sanity bound, unit, doc and source of the default. Validation,
 ``config.yaml`` and the key tables of docs/scenario.md are derived from it
-(:mod:`quadftc_pyomo.spec.schema`); the real special cases are explicit below:
-axis-keyed weights and gains, ``eps_max`` given in degrees, the hover checks of
-the vehicle and of ``T_max_ratio``, the rates' integer multiples, ``hold``, the
-fault and waypoint order, and ``fdi.enabled`` (replaced by ``fdi.mode``).
+(:mod:`quadftc_pyomo.spec.schema`). The other jobs are beside this module:
+the choices, axes and sanity bounds in :mod:`.kinds`; the rules across keys
+(the rates' integer multiples, the hover checks of the vehicle and of
+``T_max_ratio``, the fault and waypoint order) in :mod:`.rules`; the
+``trajectory`` section and its per-kind keys in :mod:`.trajectories`; the keys
+of older versions (``fdi.enabled``) in :mod:`.migration`; the values that follow
+from keys (each NMPC's ``dt`` and cost reading) in :mod:`.derived`.
 """
 
 from __future__ import annotations
@@ -19,59 +22,46 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
 
 from ..control.nmpc.registry import SolverPath
 from ..physics.params import QuadParams
 from ..physics.rotor_model import TAU_M_MAX, RotorModelKind
+from .derived import follow_keys, nmpc_dt
+from .kinds import (
+    ANGLE_NOISE_BOUND,
+    FAULT_AXES,
+    GAIN_BOUND,
+    HEALTHY_AXES,
+    HOLD,
+    MAX_DURATION,
+    NOISE_BOUND,
+    POS_NOISE_BOUND,
+    POSITION_AXES,
+    RATE_BOUND,
+    WEIGHT_BOUND,
+    CostReading,
+    FDIMode,
+    InversionRate,
+    degrees,
+)
+from .migration import FDI_REPLACED
+from .rules import above_hover, can_hover, increasing, integer_multiples
 from .schema import (
     Also,
     Bound,
     Choice,
     Integer,
     Items,
-    Key,
     Number,
     OrWord,
     PerAxis,
     Ref,
     Section,
     Text,
-    Variant,
-    Vector,
     derived,
     key,
 )
-
-TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemniscate"]
-FDIMode = Literal["paper", "observe", "oracle"]  # the FTC, the FDI only observing, the fault known
-InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
-CostReading = Literal["d4", "literal"]  # D4: two readings of the cost (19), (28)
-HOLD = "hold"
-"""Fault value meaning: stuck at the rotor's actual speed at fault time."""
-
-HEALTHY_AXES = ("phi", "theta", "psi")  # (19): roll, pitch, yaw controlled
-FAULT_AXES = ("phi", "theta")  # (28): yaw uncontrolled under fault
-POSITION_AXES = ("x", "y", "z")
-MAX_DURATION = 600.0  # [s] longest run accepted: flights of minutes (docs/scenario.md, Bounds)
-
-# Sanity bounds inside each key's domain, each far beyond any use here (docs/scenario.md, Bounds)
-RATE_BOUND = Bound(1e-3, 1e6, "sanity bound: from one step per 1000 s to 1 us steps; "
-                   "a run's cost is bounded too")
-WEIGHT_BOUND = Bound(None, 1e6, "sanity bound: weights act on scaled variables of order 1")
-GAIN_BOUND = Bound(None, 1e6, "sanity bound: poles of 1000 rad/s and beyond")
-NOISE_BOUND = Bound(None, 10.0, "sanity bound: 570 deg/s per sample")
-ANGLE_NOISE_BOUND = Bound(None, 1.0, "sanity bound: 57 deg per sample")
-POS_NOISE_BOUND = Bound(None, 100.0, "sanity bound: 100 m (m/s) per sample")
-POSITION_BOUND = Bound(-1e4, 1e4, "sanity bound: 10 km from the origin")
-TIME_BOUND = Bound(None, 1e4, "sanity bound: far beyond the longest run (600 s)")
-
-
-def _degrees(rad: float) -> float:
-    """rad -> deg, rounded to 12 digits when that reads back to the same rad (30, not 30.000..4)."""
-    deg = math.degrees(rad)
-    short = float(f"{deg:.12g}")
-    return short if math.radians(short) == rad else deg
+from .trajectories import TrajectorySettings
 
 
 @dataclass(frozen=True)
@@ -109,23 +99,6 @@ class Rates:
         return 1.0 / self.fdi_hz
 
 
-RATE_MULTIPLES = (("plant_hz", "attitude_hz"), ("plant_hz", "fdi_hz"),
-                  ("attitude_hz", "position_hz"))
-"""(faster, slower): one clock, so each faster rate is an integer multiple of the slower."""
-
-
-def integer_multiples(r: Rates) -> tuple[str, str] | None:
-    """The first pair of :data:`RATE_MULTIPLES` whose ratio is not an integer >= 1 (to 1e-9)."""
-    for fast, slow in RATE_MULTIPLES:
-        f, s = getattr(r, fast), getattr(r, slow)
-        ratio = f / s
-        n = round(ratio) if math.isfinite(ratio) else 0
-        if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-            return slow, (f"{fast} ({f:g} Hz) must be an integer multiple of {slow} ({s:g} Hz); "
-                          f"the ratio is {ratio:.6g}")
-    return None
-
-
 _WEIGHT = PerAxis(Number(0.0, bound=WEIGHT_BOUND))
 
 
@@ -144,10 +117,9 @@ class NMPCSettings:
         _WEIGHT, source="Table 2", doc="diagonal of the angle-error weight, by axis"))
     Q_dtau: tuple[float, ...] = field(metadata=key(
         _WEIGHT, source="Table 2", doc="diagonal of the torque-increment weight, by axis"))
-    dt: float = field(default=0.01, metadata=derived(  # [s] prediction step Delta t of (18)
-        lambda ctx: ctx["rates"].dt_attitude, "Delta t of (18) = 1 / rates.attitude_hz"))
-    cost_reading: CostReading = field(default="d4", metadata=derived(
-        lambda ctx: ctx.get("cost_reading", "d4"), "controller.cost_reading"))
+    dt: float = field(default=nmpc_dt(Rates()), metadata=derived(  # [s] Delta t of (18)
+        "Delta t of (18) = 1 / rates.attitude_hz"))
+    cost_reading: CostReading = field(default="d4", metadata=derived("controller.cost_reading"))
 
     @property
     def n_axes(self) -> int:
@@ -234,21 +206,6 @@ class VehicleSettings:
         return self.m * self.g / (4.0 * self.K_T * self.Omega_max**2)
 
 
-def _can_hover(v: VehicleSettings) -> tuple[str, str] | None:
-    if v.hover_ratio < 1.0:
-        return None
-    return "", (f"the vehicle cannot hover: m g / (4 K_T Omega_max^2) = {v.hover_ratio:.4g} "
-                ">= 1 (all four rotors at Omega_max lift less than its weight)")
-
-
-def _above_hover(ratio: float, ctx: Any) -> str | None:
-    hover = ctx["vehicle"].hover_ratio
-    if ratio > hover:
-        return None
-    return (f"must be in ({hover:.4f}, 1]: above the hover thrust m g / (4 K_T Omega_max^2) = "
-            f"{hover:.4f} of the vehicle, or it cannot hold altitude; got {ratio:g}")
-
-
 _GAIN = PerAxis(Number(0.0, lo_open=True, bound=GAIN_BOUND), axes=POSITION_AXES)
 
 
@@ -261,12 +218,12 @@ class PositionGains:
     kd: tuple[float, float, float] = field(default=(4.0, 4.0, 4.0), metadata=key(
         _GAIN, unit="1/s", doc="velocity gain per axis", source="double pole at -2 rad/s"))
     eps_max: float = field(default=math.radians(30.0), metadata=key(  # [rad] |phi_r|, |theta_r|
-        Number(0.0, 90.0, lo_open=True, hi_open=True, unit="deg", scale=(math.radians, _degrees)),
+        Number(0.0, 90.0, lo_open=True, hi_open=True, unit="deg", scale=(math.radians, degrees)),
         unit="deg", name="eps_max_deg", source="documented choice",
         doc="limit on |phi_r|, |theta_r| of (17); stored as `eps_max` in rad"))
     T_max_ratio: float = field(default=0.9, metadata=key(
         Number(0.0, 1.0, lo_open=True), source="documented choice",
-        also=Also(_above_hover, "above the vehicle's hover thrust ratio m g / (4 K_T "
+        also=Also(above_hover, "above the vehicle's hover thrust ratio m g / (4 K_T "
                                 "Omega_max^2), 0.4490 for the paper's vehicle"),
         doc="T_max of (17) / (4 K_T Omega_max^2)"))
     inversion: InversionRate = field(default="position", metadata=key(
@@ -310,14 +267,6 @@ class ControllerSettings:
         return vehicle.tau_m if self.tau_m == "vehicle" else float(self.tau_m)
 
 
-def _enabled_replaced(value: Any) -> str:
-    same = {True: "paper", False: "observe"}
-    hint = (f"write `mode: {same[value]}` for `enabled: {str(value).lower()}`"
-            if isinstance(value, bool) else "`enabled: true` is `mode: paper`, "
-            "`enabled: false` is `mode: observe`")
-    return f"replaced by `fdi.mode` (schema version 2): {hint}"
-
-
 @dataclass(frozen=True)
 class FDISettings:
     """FDI module (29)-(43) and what its decisions do (and the baselines of docs/campaign.md)."""
@@ -329,17 +278,6 @@ class FDISettings:
     beta: float = field(default=1e-2, metadata=key(  # [-] threshold ratio of (42)
         Number(0.0, 1.0, lo_open=True, hi_open=True), doc="threshold ratio of (42)",
         source="paper Sec. 4: beta = 1e-2"))
-
-
-def _increasing(noun: str):
-    """Pair check of :class:`~quadftc_pyomo.spec.schema.Items`: the items' ``t`` increase
-    strictly."""
-    def after(prev: Any, cur: Any, prev_key: str) -> tuple[str, str] | None:
-        if cur.t > prev.t:
-            return None
-        return "t", (f"{noun} times must increase strictly; {cur.t:g} s is not after "
-                     f"{prev_key}.t = {prev.t:g} s")
-    return after
 
 
 @dataclass(frozen=True)
@@ -358,79 +296,6 @@ class FaultEvent:
     alpha: float | str = field(metadata=key(  # [-] in [0, 1], or "hold"
         OrWord(Number(0.0, 1.0), HOLD, "fraction of Omega_max"),
         doc="stuck speed alpha Omega_max (9); `hold`: stuck at its actual speed at time `t`"))
-
-
-_METRES = Number(unit="m", bound=POSITION_BOUND)
-_POINT = Vector(POSITION_AXES, _METRES, unit="m")
-_SECONDS = Number(0.0, unit="s", bound=TIME_BOUND)
-_LENGTH = Number(0.0, lo_open=True, unit="s", bound=Bound(1e-3, 1e4, "sanity bound: 1 ms to "
-                                                          "far beyond the longest run"))
-
-
-@dataclass(frozen=True)
-class StepMove:
-    """One rest-to-rest septic smooth step of ``D`` m along ``axis`` over [t0, t0 + T]."""
-
-    axis: str = field(metadata=key(Choice(POSITION_AXES), doc="the axis moved"))
-    t0: float = field(metadata=key(_SECONDS, unit="s", doc="start of the move"))
-    T: float = field(metadata=key(_LENGTH, unit="s", doc="length of the move"))
-    D: float = field(metadata=key(_METRES, unit="m", doc="displacement"))
-
-
-@dataclass(frozen=True)
-class Waypoint:
-    """The reference passes through ``position`` at time ``t``."""
-
-    t: float = field(metadata=key(_SECONDS, unit="s", doc="time of passage"))
-    position: tuple[float, float, float] = field(metadata=key(_POINT, unit="m"))
-
-
-def _periodic(size: str, size_doc: str, turn: str) -> dict[str, Key]:
-    """Keys of a closed path flown ``turns`` times with a smooth ramp in and out (circle...)."""
-    return {
-        "centre": Key(Vector(("x", "y"), _METRES, unit="m"), unit="m", required=True,
-                      doc="horizontal centre"),
-        "height": Key(_METRES, unit="m", value=1.0, doc="altitude z of the path"),
-        size: Key(Number(0.0, lo_open=True, unit="m", bound=POSITION_BOUND), unit="m",
-                  required=True, doc=size_doc),
-        "period": Key(_LENGTH, unit="s", required=True, doc=f"time of one {turn} at full speed"),
-        "turns": Key(Number(0.0, lo_open=True, bound=Bound(None, 1e4, "sanity bound")),
-                     value=1.0, doc=f"{turn}s flown, ramps included; then at rest at the start"),
-        "ramp": Key(_LENGTH, unit="s", value=1.0,
-                    doc="ramp-in (and -out) time of the phase rate: starts and ends at rest"),
-    }
-
-
-TRAJECTORY_PARAMS: dict[str, dict[str, Key]] = {
-    "paper": {},
-    "hover": {"position": Key(_POINT, unit="m", required=True, doc="the position held")},
-    "steps": {
-        "start": Key(_POINT, unit="m", required=True, doc="position at t = 0, at rest"),
-        "moves": Key(Items(Section(StepMove), "moves"), value=(),
-                     doc="septic smooth steps, summed per axis"),
-    },
-    "waypoints": {
-        "points": Key(Items(Section(Waypoint), "waypoints", pair=_increasing("waypoint"),
-                            least=2), required=True,
-                      doc="at least 2; at rest at the first and the last; septic legs (C3)"),
-    },
-    "circle": _periodic("radius", "radius; starts at centre + (radius, 0)", "lap"),
-    "lemniscate": _periodic("size", "half-width a of the figure eight (x = a sin, "
-                            "y = a/2 sin 2); starts at the centre", "figure eight"),
-}
-"""The ``params`` keys of each trajectory kind (docs/trajectory.md)."""
-
-
-@dataclass(frozen=True)
-class TrajectorySettings:
-    """Reference trajectory; see docs/trajectory.md."""
-
-    kind: TrajectoryKind = field(default="paper", metadata=key(
-        Choice.of(TrajectoryKind), source="paper Sec. 4: a feasible smooth trajectory",
-        doc="`paper`: the paper's scenario; `hover`, `steps`, `waypoints`, `circle`, "
-            "`lemniscate`: see docs/trajectory.md"))
-    params: dict = field(default_factory=dict, metadata=key(
-        Variant("kind", TRAJECTORY_PARAMS), doc="keys by kind"))
 
 
 @dataclass(frozen=True)
@@ -479,7 +344,7 @@ class Scenario:
         doc="length of the run", source="the paper's runs are 4 s"))
     description: str = field(default="", metadata=key(Text()))
     vehicle: VehicleSettings = field(default_factory=VehicleSettings, metadata=key(
-        Section(VehicleSettings, check=_can_hover), doc="the quadcopter flown"))
+        Section(VehicleSettings, check=can_hover), doc="the quadcopter flown"))
     rates: Rates = field(default_factory=Rates, metadata=key(
         Section(Rates, check=integer_multiples), doc="multi-rate loop"))
     trajectory: TrajectorySettings = field(default_factory=TrajectorySettings, metadata=key(
@@ -487,19 +352,15 @@ class Scenario:
     controller: ControllerSettings = field(default_factory=ControllerSettings, metadata=key(
         Section(ControllerSettings)))
     fdi: FDISettings = field(default_factory=FDISettings, metadata=key(
-        Section(FDISettings, replaced={"enabled": _enabled_replaced})))
+        Section(FDISettings, replaced=FDI_REPLACED)))
     faults: tuple[FaultEvent, ...] = field(default=(), metadata=key(
-        Items(Section(FaultEvent), "events", pair=_increasing("fault")), doc="stuck-rotor events"))
+        Items(Section(FaultEvent), "events", pair=increasing("fault")), doc="stuck-rotor events"))
     noise: NoiseSettings = field(default_factory=NoiseSettings, metadata=key(
         Section(NoiseSettings), doc="measurement model"))
     source: str = field(default="", compare=False)  # file it was read from, for messages
 
     def __post_init__(self) -> None:
-        # values derived from other keys (NMPC dt, cost reading) follow them under
-        # dataclasses.replace too, not only when the scenario is loaded from a file
-        ctrl, dt = self.controller, self.rates.dt_attitude
-        fixed = {name: dataclasses.replace(s, dt=dt, cost_reading=ctrl.cost_reading)
-                 for name in ("healthy", "fault") for s in (getattr(ctrl, name),)
-                 if s.dt != dt or s.cost_reading != ctrl.cost_reading}
-        if fixed:
-            object.__setattr__(self, "controller", dataclasses.replace(ctrl, **fixed))
+        # the one place the values derived from keys are set (loaded or replaced alike)
+        fixed = follow_keys(self.controller, self.rates)
+        if fixed is not None:
+            object.__setattr__(self, "controller", fixed)

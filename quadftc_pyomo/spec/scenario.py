@@ -25,7 +25,8 @@ import yaml
 
 from .. import __version__
 from ..atomic import atomic_write_text
-from .config import MAX_DURATION, Scenario
+from .config import Scenario
+from .kinds import MAX_DURATION
 from .schema import Also, Checker, Integer, Key, Section, int_text, yaml12
 
 __all__ = ["load_scenario", "read_document", "scenario_from_dict", "scenario_to_dict",

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from ..control.trajectory import PAPER_START, PAPER_STEPS, make_trajectory
 from ..physics.params import QuadParams
-from ..spec.config import TrajectorySettings
+from ..spec.trajectories import TrajectorySettings
 
 T_FAULT = 2.5
 """[s] the paper's first fault event (Sec. 4)."""

@@ -74,9 +74,7 @@ class Section(Check):
                 name, d = k.name or f.name, default_of(f, default)
                 v = (_given(c, join(key, name), k, m[name], d, ctx) if name in m
                      else k.check.missing(c, join(key, name), d, ctx))
-            elif "derive" in f.metadata:
-                v = f.metadata["derive"](ctx)
-            else:
+            else:  # not a key; a derived value is set by its owner (schema.values.derived)
                 continue
             kwargs[f.name] = v
             ctx = {**ctx, f.name: v}

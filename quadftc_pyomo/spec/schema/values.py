@@ -65,9 +65,10 @@ def key(check: Check, **kw: Any) -> dict:
     return {"key": Key(check, **kw)}
 
 
-def derived(rule: Callable[[Mapping], Any], doc: str) -> dict:
-    """Field metadata of a value that is not a key but follows from keys parsed before."""
-    return {"derive": rule, "doc": doc}
+def derived(doc: str) -> dict:
+    """Field metadata of a value that is not a key but follows from keys: the loader leaves
+    it at its default, and the dataclass owning the keys sets it (``__post_init__``)."""
+    return {"derive": True, "doc": doc}
 
 
 class Check:

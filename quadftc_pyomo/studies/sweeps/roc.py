@@ -73,7 +73,7 @@ def noisy(sc, level: float, seed: int):
 
 def free_scenario(base, level: float, fdi_hz: float, seed: int):
     """A fault-free circle flight, FDI observing only."""
-    from ...spec.config import TrajectorySettings
+    from ...spec.trajectories import TrajectorySettings
 
     traj = TrajectorySettings(kind="circle", params={
         "centre": (0.0, 0.0), "height": 1.0, "radius": 0.5, "period": 6.0,
@@ -142,7 +142,8 @@ def faulty_rows(args) -> list[dict]:
     """One faulty flight (FDI observing): delay and isolated rotor per beta and filter."""
     base, member, level, fdi_hz, seed = args
     from ...loop.simulation import raise_if_interrupted, simulate
-    from ...spec.config import FaultEvent, TrajectorySettings
+    from ...spec.config import FaultEvent
+    from ...spec.trajectories import TrajectorySettings
     from ..family import parse_label
 
     tr = parse_label(member).trajectory()

@@ -11,8 +11,6 @@ TEXT_DIRS = ("quadftc_pyomo", "docs", "results", "scenarios", "campaigns", "test
 SUFFIXES = {".py", ".md", ".yaml", ".yml", ".json", ".csv", ".txt", ".toml"}
 STALE = {  # written by long Make targets; their generators are fixed (see test below)
     "results/timings.md",  # make timings
-    "results/sweeps/claims_choices/campaign.json",  # make sweeps
-    "results/sweeps/claims_family/campaign.json",
 }
 
 

@@ -22,12 +22,12 @@ from __future__ import annotations
 import copy
 import hashlib
 import itertools
-import json
 import re
 from dataclasses import dataclass
 from typing import Any
 
 from ...errors import ScenarioError
+from .canonical import canonical_text
 from .spec import Campaign, Fail
 
 HASH_CHARS = 16
@@ -64,10 +64,9 @@ class Case:
 
 
 def case_hash(scenario: dict) -> str:
-    """Hash of a resolved scenario; ``name`` and ``description`` do not change a run."""
-    body = {k: v for k, v in scenario.items() if k not in ("name", "description")}
-    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode()).hexdigest()[:HASH_CHARS]
+    """Hash of a resolved scenario's canonical form (:mod:`.canonical`: values equal to their
+    defaults left out, so a key added with a default keeps every hash)."""
+    return hashlib.sha256(canonical_text(scenario).encode()).hexdigest()[:HASH_CHARS]
 
 
 BASELINE_MODES = {"paper": "paper", "no_ftc": "observe", "oracle": "oracle"}

@@ -25,10 +25,9 @@ def read_rows(folder: Path) -> pd.DataFrame:
     """One campaign's rows, the last row of each case, with the family member's
     a_lat, heading and vertical as columns.
 
-    A case is named by its axis labels (``case.*``), not by its hash: a default
-    added to the scenario schema changes every hash (and the next ``make
-    sweeps`` reruns every case, appending), so the newest row of a case is the
-    one read.
+    A case is named by its axis labels (``case.*``), not by its hash, and the
+    newest row of a case is the one read (a store may hold a case twice when a
+    change of what it computes reran it).
     """
     df = pd.read_json(folder / "rows.jsonl", lines=True)
     keys = [c for c in df.columns if c.startswith("case.")]

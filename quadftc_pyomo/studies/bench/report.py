@@ -192,7 +192,7 @@ def _intro(info: dict, extra: dict) -> list[str]:
         f"path replays the whole sequence {extra['rounds']} time(s), the paths taking turns "
         "in a rotating order so that the machine's slow spells fall on all of them; `n` "
         "counts the solves of all rounds. `rebuild` replays once. Cold starts follow the "
-        "controller's rule (`nmpc.solvers.starts_cold`).",
+        "controller's rule (`control.nmpc.solvers.starts_cold`).",
         "", "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), "",
     ]  # fmt: skip
 

@@ -38,3 +38,14 @@ def test_at_most_twelve_modules_stay_at_the_top_level():
     mods = package_modules(arch.REPO_ROOT / arch.PACKAGE)
     top = {m.split(".")[1] for m, (_, is_pkg) in mods.items() if m.count(".") == 1 and not is_pkg}
     assert len(top - SHIMS) <= 12, sorted(top - SHIMS)
+
+
+def test_the_layers_the_document_states_hold():
+    from quadftc_pyomo.docgen.imports import import_graph
+
+    graph = import_graph(arch.REPO_ROOT / arch.PACKAGE)
+    uses = arch.folder_imports(graph, {f for f, _ in arch.FOLDERS if f and "." not in f})
+    assert uses["physics"] <= {"spec"}
+    assert uses["control"] <= {"", "physics", "spec"}
+    assert not uses["studies"] & {"docgen"} and "studies" not in uses["control"]
+    assert all("docgen" not in uses[f] for f in uses if f not in ("", "docgen"))

@@ -55,6 +55,18 @@ def first_paragraph(path) -> str:
     return " ".join(para.split()).replace("|", "\\|")
 
 
+def folder_imports(graph: dict[str, set[str]], folders: set[str]) -> dict[str, set[str]]:
+    """Folder -> the other folders its modules import (top-level modules are folder "")."""
+    def top(m: str) -> str:
+        parts = m.split(".")[1:]
+        return parts[0] if parts and parts[0] in folders else ""
+
+    out: dict[str, set[str]] = {}
+    for m, deps in graph.items():
+        out.setdefault(top(m), set()).update(top(d) for d in deps if top(d) != top(m))
+    return out
+
+
 def render_map() -> str:
     """The generated part of ``docs/architecture.md``: one table row per module."""
     pkg_dir = REPO_ROOT / PACKAGE
@@ -77,6 +89,14 @@ def render_map() -> str:
              f"{len(mods)} modules on {1 + max(floor.values())} import floors "
              "(floor 0 imports nothing of the package; a module's floor is one above the "
              "highest it imports). No import cycle.", ""]
+    tops = {f for f, _ in FOLDERS if f and "." not in f}
+    uses = folder_imports(graph, tops)
+    lines += ["| folder | imports modules of |", "| --- | --- |"]
+    for folder in sorted(uses, key=lambda f: [f for f, _ in FOLDERS].index(f)):
+        names = sorted(uses[folder], key=lambda f: [f for f, _ in FOLDERS].index(f))
+        shown = ", ".join(f"`{n}/`" if n else "the top level" for n in names) or "none"
+        lines.append(f"| {f'`{folder}/`' if folder else 'the top level'} | {shown} |")
+    lines.append("")
     for folder, role in FOLDERS:
         where = f"quadftc_pyomo/{folder.replace('.', '/')}/" if folder else "quadftc_pyomo/"
         lines += [f"### `{where}`: {role}", ""]

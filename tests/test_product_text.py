@@ -9,9 +9,6 @@ TRACKER = re.compile(r"\bissues?\s+#?\d", re.IGNORECASE)
 OUTSIDE = ".." + "/shared"  # spelled apart, so that this file does not match itself
 TEXT_DIRS = ("quadftc_pyomo", "docs", "results", "scenarios", "campaigns", "tests", "examples")
 SUFFIXES = {".py", ".md", ".yaml", ".yml", ".json", ".csv", ".txt", ".toml"}
-STALE = {  # written by long Make targets; their generators are fixed (see test below)
-    "results/timings.md",  # make timings
-}
 
 
 def _texts():
@@ -41,8 +38,6 @@ def test_no_tracker_numbers_in_help_docs_results_messages_or_tests():
     found = []
     for p in _texts():
         rel = p.relative_to(ROOT).as_posix()
-        if rel in STALE:
-            continue
         for k, line in enumerate(p.read_text(encoding="utf-8", errors="replace").splitlines()):
             if TRACKER.search(line):
                 found.append(f"{rel}:{k + 1}: {line.strip()[:80]}")

@@ -25,6 +25,7 @@ import pstats
 
 import numpy as np
 
+from ...atomic import REPO_ROOT
 from ...physics.params import QuadParams
 from ...spec.config import IpoptSettings, NMPCSettings
 from .interface import PathSpec, StepOutcome
@@ -61,7 +62,7 @@ def _profiled(paths: dict, seq: list[Problem]) -> str:
     pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(8)
     body = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
     start = next((i for i, ln in enumerate(body) if ln.lstrip().startswith("ncalls")), 0)
-    return "\n".join(ln.replace("/work/main/", "") for ln in body[start : start + 9])
+    return "\n".join(ln.replace(f"{REPO_ROOT}/", "") for ln in body[start : start + 9])
 
 
 def _split_row(kind: str, outs: list[StepOutcome], fixed_ms: float) -> str:

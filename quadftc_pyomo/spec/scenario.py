@@ -1,4 +1,4 @@
-"""Scenario block: read, validate and write scenario YAML files.
+"""The scenario file: read, validate and write scenario YAML files.
 
 A scenario file (schema: docs/scenario.md) loads into the frozen dataclasses of
 :mod:`quadftc_pyomo.spec.config`, whose field metadata declare every key (type,

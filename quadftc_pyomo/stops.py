@@ -133,3 +133,21 @@ class StopGuard:
     def signum(self) -> int | None:
         """The first stop signal received, or None."""
         return requested()
+
+    def consume(self) -> int | None:
+        """The first stop signal received, taken as handled by the caller: it is not
+        re-delivered when the guard is left (the caller reports it and exits)."""
+        if _pending:
+            _acted[0] = True
+        return requested()
+
+
+def startup_handlers() -> None:
+    """SIGTERM raises :class:`StopRequested` from now on (the command line's start-up), as
+    SIGINT raises KeyboardInterrupt: a stop before any run is one line, not a silent death."""
+
+    def stop(signum, frame):
+        raise StopRequested(signum)
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, stop)

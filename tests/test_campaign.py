@@ -125,18 +125,20 @@ def test_unreachable_scheduler_fails_fast(tmp_path):
     assert len(res.stderr.strip().splitlines()) == 1
 
 
-def test_store_drops_a_line_cut_short_and_keeps_the_rest(tmp_path):
+def test_store_moves_a_line_cut_short_aside_and_keeps_the_rest(tmp_path):
+    a, b = "a" * 16, "b" * 16
     s = Store(tmp_path)
-    s.append({"hash": "a", "index": 0, "outcome": "completed", "x": float("nan")})
+    s.append({"hash": a, "index": 0, "outcome": "completed", "x": float("nan")})
     s.close()
     with open(tmp_path / "rows.jsonl", "a") as fh:
-        fh.write('{"hash": "b", "index": 1, "outco')  # a hard kill in the middle of a write
+        fh.write(f'{{"hash": "{b}", "index": 1, "outco')  # a hard kill in the middle of a write
     s = Store(tmp_path)
-    assert s.finished() == {"a"}
-    s.append({"hash": "b", "index": 1, "outcome": "error"})
+    assert s.finished() == {a}
+    assert [e["line"] for e in s.rejected] == [2]  # moved aside, not lost
+    s.append({"hash": b, "index": 1, "outcome": "error"})
     s.close()
     df = read_rows(tmp_path)  # pandas reads the store directly
-    assert list(df["hash"]) == ["a", "b"] and df["x"].isna().all()
+    assert list(df["hash"]) == [a, b] and df["x"].isna().all()
     for line in (tmp_path / "rows.jsonl").read_text().splitlines():
         json.loads(line)  # strict JSON, one object per line
 

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from ..errors import UserError
-from ..stops import exits_on_stop
+from ..stops import StopRequested, exits_on_stop
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 PARTS = ("family", "choices", "cost", "roc")
@@ -34,6 +34,8 @@ def run_campaigns(out: Path, workers: int, parts: tuple[str, ...]) -> None:
         t0 = time.perf_counter()
         res = run_campaign(camp, out / camp.name, workers=workers)
         print_summary(res, out / camp.name)
+        if res.stop_signal is not None:  # the rows are kept; the whole study stops
+            raise StopRequested(res.stop_signal)
         print(f"{camp.name}: {time.perf_counter() - t0:.0f} s wall")
 
 

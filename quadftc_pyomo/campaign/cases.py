@@ -212,14 +212,15 @@ def expand(campaign: Campaign) -> list[Case]:
         Empty product, too many cases, a value the scenario schema refuses (naming
         the axis and the case) or two cases with the same resolved scenario.
     """
-    from .spec import MAX_CASES
+    from .spec import MAX_CASES, count_cases
 
     c = Fail(campaign.source)
-    points = _points(campaign)
-    if not points:
+    n = count_cases(campaign.axes, campaign.zips)  # from the sizes, before building anything
+    if not n:
         c.fail("axes", "the product of the axes is empty")
-    if len(points) > MAX_CASES:
-        c.fail("axes", f"the product of the axes has {len(points)} cases; at most {MAX_CASES}")
+    if n > MAX_CASES:
+        c.fail("axes", f"the product of the axes has {n} cases; at most {MAX_CASES}")
+    points = _points(campaign)
     cases, seen = [], {}
     for index, point in enumerate(points):
         case = _resolve(campaign, c, index, point)

@@ -11,7 +11,9 @@ one case at a time, so the parent always knows which case a worker holds.
 The parent multiplexes the pipes and the workers' sentinels with
 :func:`multiprocessing.connection.wait`: a row arrives on a pipe; a sentinel
 that fires with no row means the worker died (killed, out of memory), which
-becomes that one case's failure, and a fresh worker takes its place. Workers
+becomes that one case's failure, and a fresh worker takes its place. A worker
+stopped by any signal (SIGKILL, SIGTERM, SIGINT, ...) while it holds a case is
+that case's error row: every case gets a row or the campaign says why. Workers
 stay alive across cases, so each builds its NMPC models once.
 """
 
@@ -31,6 +33,8 @@ from .worker import pool_worker
 POLL_S = 0.2
 """[s] longest wait between two checks for a stop signal or a case's timeout."""
 
+_NOTHING = object()  # no message on a worker's pipe
+
 
 @dataclass
 class _Worker:
@@ -43,7 +47,10 @@ class _Worker:
 def _died(proc: mp.Process) -> str:
     code = proc.exitcode
     if code is not None and code < 0:
-        name = signal.Signals(-code).name
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = str(-code)
         how = " (killed, or out of memory)" if name == "SIGKILL" else ""
         return f"the worker process died while running this case: signal {name}{how}"
     return f"the worker process died while running this case: exit code {code}"
@@ -81,9 +88,11 @@ class LocalPool:
             stop: Callable[[], bool] = lambda: False) -> bool:  # fmt: skip
         """Run every ``(case id, scenario, source)``; ``on_row(id, row)`` as each finishes.
 
-        ``row`` is None for a case interrupted inside its worker. ``on_start(id, pid)``
-        is called when a case is handed to a worker. Returns False if ``stop()``
-        became true first (the cases in flight are abandoned, their workers killed).
+        ``row`` is always a row: a worker that dies or is stopped by a signal gives
+        an error row. ``on_start(id, pid)`` is called when a case is handed to a
+        worker. Returns False if ``stop()`` became true first (the cases in flight are
+        abandoned, their workers killed). An exception of ``on_row`` (the store could
+        not be written) stops the pool and propagates.
         """
         queue = deque(tasks)
         self.workers = [self._start() for _ in range(min(self.n, len(queue)))]
@@ -104,9 +113,18 @@ class LocalPool:
             self.close()
 
     def _hand(self, w: _Worker, task: tuple, on_start) -> None:
+        """Give ``task`` to ``w``; a worker that died while idle is replaced first."""
         case_id, scenario, source = task
+        for attempt in (0, 1):
+            try:
+                w.conn.send((scenario, source))
+                break
+            except (OSError, ValueError):  # its pipe is closed: the idle worker is gone
+                if attempt:
+                    raise
+                w.proc.join(1.0)
+                self._replace(w)
         w.task = (case_id, time.monotonic(), task)
-        w.conn.send((scenario, source))
         if on_start is not None:
             on_start(case_id, w.proc.pid)
 
@@ -114,20 +132,22 @@ class LocalPool:
         """Take ``w``'s row if it sent one; record its death or its timeout otherwise."""
         case_id, started, _ = w.task
         if w.conn in ready or w.proc.sentinel in ready:
+            row = _NOTHING
             try:
                 if w.conn.poll():
                     row = w.conn.recv()
-                    w.task = None
-                    on_row(case_id, row)
-                    return
             except (EOFError, OSError):
-                pass
+                row = _NOTHING
+            if row is not _NOTHING:
+                w.task = None
+                if not isinstance(row, dict):
+                    row = failed(f"the worker sent no row for this case (got {type(row).__name__})")
+                on_row(case_id, row)  # outside the try: a store error stops the campaign
+                return
             if w.proc.sentinel in ready or not w.proc.is_alive():
                 w.proc.join(1.0)
                 self._replace(w)
-                # a stop signal is not a failure of the case: no row, a re-run redoes it
-                stopped = w.dead.exitcode in (-signal.SIGTERM, -signal.SIGINT)
-                on_row(case_id, None if stopped else failed(_died(w.dead)))
+                on_row(case_id, failed(_died(w.dead)))  # any signal: an error row
             return
         if self.timeout_s is not None and time.monotonic() - started > self.timeout_s:
             w.proc.kill()

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,8 +39,9 @@ BASELINES = ("paper", "no_ftc", "oracle")
 
 TOP_KEYS = ("name", "description", "base", "set", "duration_after_fault", "timeout_s",
             "axes", "zip")
-MAX_CASES = 100_000  # [cases] a campaign beyond this is a mistake (stuck_grid has 756)
+MAX_CASES = 20_000  # [cases] a campaign beyond this is a mistake (stuck_grid has 756)
 MAX_RANGE = 10_000  # [values] of one {start, stop, step} axis
+_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d{1,6})\])?$")  # a, a[3] of a.b[3].c
 
 
 class CampaignError(ScenarioError):
@@ -87,19 +89,59 @@ def _number(c: Fail, key: str, v: Any, lo: float | None = None) -> float:
 
 
 def _range(c: Fail, key: str, spec: Mapping) -> tuple:
-    """The values of ``{start, stop, step}``: start, start + step, ... up to stop inclusive."""
+    """The values of ``{start, stop, step}``: start, start + step, ... up to stop inclusive.
+
+    Integers when start, stop and step are all integers (``rotor: {start: 1, stop: 4,
+    step: 1}``), else floats.
+    """
     c.mapping(key, spec, ("start", "stop", "step"), ("start", "stop", "step"))
     a, b = _number(c, join(key, "start"), spec["start"]), _number(c, join(key, "stop"),
                                                                     spec["stop"])
     step = _number(c, join(key, "step"), spec["step"], lo=0.0)
     if b < a:
         c.fail(join(key, "stop"), f"must be >= start ({a:g}); got {b:g}")
-    n = math.floor((b - a) / step + 1e-9) + 1
+    span = (b - a) / step
+    if not span < MAX_RANGE:  # also an overflow to inf
+        c.fail(key, f"gives more than {MAX_RANGE} values; at most {MAX_RANGE} per axis")
+    n = math.floor(span + 1e-9) + 1
     if n > MAX_RANGE:
         c.fail(key, f"gives {n} values; at most {MAX_RANGE} per axis")
+    if all(_is_int(spec[k]) for k in ("start", "stop", "step")):
+        return tuple(range(spec["start"], spec["stop"] + 1, spec["step"]))
     # rounded so that 0.05 steps give 0.15, not 0.15000000000000002
     digits = max(0, -math.floor(math.log10(step))) + 6
     return tuple(round(a + k * step, digits) for k in range(n))
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def dotted_key_problem(name: Any) -> str | None:
+    """Why ``name`` is not a dotted scenario key (``rates.fdi_hz``, ``faults[1].t``), or None."""
+    if not isinstance(name, str) or not name:
+        return f"must be a dotted scenario key such as rates.fdi_hz; got {show(name)}"
+    if len(name) > 200:
+        return f"is not a scenario key: longer than 200 characters ({len(name)})"
+    for part in name.split("."):
+        if not _SEGMENT.match(part):
+            return (f"{shorten(name)!r} is not a dotted scenario key: {shorten(part)!r} is not "
+                    "a key name (letters, digits, _; an optional [index])")
+    return None
+
+
+def _dotted_mapping(c: Fail, key: str, raw: Any) -> dict:
+    """A mapping dotted scenario key -> value (``set`` and each ``variant``)."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        c.fail(key, f"must be a mapping from a dotted scenario key to a value, e.g. "
+                    f"{{rates.fdi_hz: 500}}; got {show(raw)}")
+    for k in raw:
+        problem = dotted_key_problem(k)
+        if problem:
+            c.fail(key, f"keys {problem}" if not isinstance(k, str) or not k else problem)
+    return dict(raw)
 
 
 def _labelled(c: Fail, key: str, raw: Any) -> tuple[tuple, tuple]:
@@ -111,6 +153,9 @@ def _labelled(c: Fail, key: str, raw: Any) -> tuple[tuple, tuple]:
             c.fail(key, f"labels must be non-empty strings; got {show(label)}")
         if not isinstance(v, Mapping):
             c.fail(join(key, label), f"must be a mapping; got {show(v)}")
+    if key == "axes.variant":  # each value: dotted scenario keys
+        return tuple(_dotted_mapping(c, join(key, label), v) for label, v in raw.items()), \
+            tuple(raw)
     return tuple(dict(v) for v in raw.values()), tuple(raw)
 
 
@@ -161,7 +206,12 @@ def parse_axis(c: Fail, name: str, raw: Any) -> Axis:
 def _check_axis_name(c: Fail, name: Any) -> str:
     if not isinstance(name, str) or not name:
         c.fail("axes", f"axis names must be non-empty strings; got {show(name)}")
-    if name in NAMED_AXES or "." in name:
+    if name in NAMED_AXES:
+        return name
+    if "." in name:
+        problem = dotted_key_problem(name)
+        if problem:
+            c.fail("axes", problem)
         return name
     c._unknown("axes", shorten(name), NAMED_AXES,
                {name: f"an axis is one of {', '.join(NAMED_AXES)} or a dotted scenario key "
@@ -182,7 +232,7 @@ def _zips(c: Fail, raw: Any, axes: tuple[Axis, ...]) -> tuple[tuple[str, ...], .
         if not isinstance(group, list) or len(group) < 2:
             c.fail(key, f"must be a list of at least two axis names; got {show(group)}")
         for name in group:
-            if name not in lengths:
+            if not isinstance(name, str) or name not in lengths:
                 c.fail(key, f"{show(name)} is not an axis of this campaign "
                             f"(axes: {', '.join(lengths)})")
             if name in seen:
@@ -193,6 +243,14 @@ def _zips(c: Fail, raw: Any, axes: tuple[Axis, ...]) -> tuple[tuple[str, ...], .
             c.fail(key, f"zipped axes must have as many values each; got {sizes}")
         groups.append(tuple(group))
     return tuple(groups)
+
+
+def count_cases(axes: tuple[Axis, ...], zips: tuple[tuple[str, ...], ...]) -> int:
+    """Cases of the product of ``axes`` (a zip group counts once), from their sizes alone."""
+    zipped = {n for g in zips for n in g}
+    sizes = [len(a.values) for a in axes if a.name not in zipped]
+    sizes += [len(next(a for a in axes if a.name == g[0]).values) for g in zips]
+    return math.prod(sizes)
 
 
 # ------------------------------------------------------------------ the file
@@ -224,8 +282,7 @@ def campaign_from_dict(data: Any, file: str) -> Campaign:
     m = c.mapping("", data, TOP_KEYS, ("name", "base", "axes"))
     name = Scenario.__dataclass_fields__["name"].metadata["key"].check.parse(
         c, "name", m["name"], None, {})
-    overrides = m.get("set") or {}
-    c.mapping("set", overrides, tuple(overrides))  # a mapping; the keys are checked per case
+    overrides = _dotted_mapping(c, "set", m.get("set"))  # the values are checked per case
     after = m.get("duration_after_fault")
     timeout = m.get("timeout_s")
     raw_axes = m["axes"]
@@ -233,9 +290,13 @@ def campaign_from_dict(data: Any, file: str) -> Campaign:
         c.fail("axes", f"must be a non-empty mapping from axis name to values; got "
                        f"{show(raw_axes)}")
     axes = tuple(parse_axis(c, _check_axis_name(c, n), v) for n, v in raw_axes.items())
+    zips = _zips(c, m.get("zip"), axes)
+    n_cases = count_cases(axes, zips)
+    if n_cases > MAX_CASES:  # from the axes' sizes: nothing is built
+        c.fail("axes", f"the product of the axes has {n_cases} cases; at most {MAX_CASES}")
     return Campaign(
         name=name, source=file, base=_base(c, file, m["base"]), axes=axes,
-        zips=_zips(c, m.get("zip"), axes), overrides=dict(overrides),
+        zips=zips, overrides=overrides,
         duration_after_fault=None if after is None else _number(c, "duration_after_fault",
                                                                  after, lo=0.0),
         timeout_s=None if timeout is None else _number(c, "timeout_s", timeout, lo=0.0),

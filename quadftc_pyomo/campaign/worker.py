@@ -23,8 +23,9 @@ _one_at_a_time = threading.Lock()  # a Dask worker with several threads: the cac
 def run_case(scenario: dict, source: str = "<campaign case>") -> dict:
     """Run one resolved scenario; the metric columns of its row (never raises an Exception).
 
-    Returns ``None`` for a case interrupted by SIGINT or SIGTERM: an interrupted
-    case is not a finished case (docs/outputs.md, Campaigns).
+    A run stopped by a signal to its worker process (SIGTERM, SIGINT) is an error
+    row naming the signal, as a worker killed outright is (docs/campaign.md): a
+    case either has a row or the campaign says why.
     """
     from ..runner import run
     from ..scenario import scenario_from_dict
@@ -33,28 +34,43 @@ def run_case(scenario: dict, source: str = "<campaign case>") -> dict:
     with _one_at_a_time:
         try:
             result = run(scenario_from_dict(scenario, source=source))
-            row = metrics(result)
+            row = metrics(result) if result.outcome.value != "interrupted" else _stopped(result)
         except Exception:
             row = failed(traceback.format_exc())
-            result = None
-    if result is not None and result.outcome.value == "interrupted":
-        return None
     row["wall_s"] = time.perf_counter() - t0
     row["worker"] = f"{os.uname().nodename}:{os.getpid()}"
     return row
 
 
-def pool_worker(conn) -> None:
-    """Main loop of a local pool worker: receive a scenario, send its row, until told to stop.
-
-    The worker leaves the terminal's process group, so Ctrl-C reaches only the
-    campaign, which then stops its workers; it exits when the pipe closes.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _stopped(result) -> dict:
+    """The error row of a run that a signal to its worker process stopped."""
     try:
-        os.setpgrp()
-    except OSError:  # pragma: no cover - not allowed here: SIGINT stays ignored
-        pass
+        name = signal.Signals(result.stop_signal).name
+    except (TypeError, ValueError):
+        name = str(result.stop_signal)
+    return failed(f"the worker process was stopped by signal {name} while running this case "
+                  f"({result.detail})")
+
+
+def watch_parent(sentinel, exit_now=os._exit) -> threading.Thread:
+    """Exit at once, quietly, when the parent process is gone (``sentinel`` becomes ready).
+
+    An orphaned worker (its campaign was killed) would otherwise finish its case
+    and fail to send the row. ``exit_now`` (tests) is called with exit code 0.
+    """
+    from multiprocessing.connection import wait
+
+    def watch() -> None:
+        wait([sentinel])
+        exit_now(0)
+
+    t = threading.Thread(target=watch, name="quadftc-parent-watch", daemon=True)
+    t.start()
+    return t
+
+
+def serve(conn) -> None:
+    """Receive a case, send its row, until told to stop or the parent's end of the pipe is gone."""
     while True:
         try:
             task = conn.recv()
@@ -63,4 +79,28 @@ def pool_worker(conn) -> None:
         if task is None:
             return
         scenario, source = task
-        conn.send(run_case(scenario, source))
+        row = run_case(scenario, source)
+        try:
+            conn.send(row)
+        except (BrokenPipeError, EOFError, OSError):  # the campaign is gone: nobody to tell
+            return
+
+
+def pool_worker(conn) -> None:
+    """Main loop of a local pool worker: receive a scenario, send its row, until told to stop.
+
+    The worker leaves the terminal's process group, so Ctrl-C reaches only the
+    campaign, which then stops its workers; it exits when the pipe closes, and at
+    once, without a message, when its parent process is gone.
+    """
+    import multiprocessing as mp
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        os.setpgrp()
+    except OSError:  # pragma: no cover - not allowed here: SIGINT stays ignored
+        pass
+    parent = mp.parent_process()
+    if parent is not None:
+        watch_parent(parent.sentinel)
+    serve(conn)

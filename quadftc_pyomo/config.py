@@ -53,6 +53,7 @@ HOLD = "hold"
 HEALTHY_AXES = ("phi", "theta", "psi")  # (19): roll, pitch, yaw controlled
 FAULT_AXES = ("phi", "theta")  # (28): yaw uncontrolled under fault
 POSITION_AXES = ("x", "y", "z")
+MAX_PIECES = 1000  # [-] moves or waypoints of a trajectory: each is checked on its own scale
 MAX_DURATION = 600.0  # [s] longest run accepted: flights of minutes (docs/scenario.md, Bounds)
 
 # Sanity bounds inside each key's domain, each far beyond any use here (docs/scenario.md, Bounds)
@@ -405,12 +406,12 @@ TRAJECTORY_PARAMS: dict[str, dict[str, Key]] = {
     "hover": {"position": Key(_POINT, unit="m", required=True, doc="the position held")},
     "steps": {
         "start": Key(_POINT, unit="m", required=True, doc="position at t = 0, at rest"),
-        "moves": Key(Items(Section(StepMove), "moves"), value=(),
+        "moves": Key(Items(Section(StepMove), "moves", most=MAX_PIECES), value=(),
                      doc="septic smooth steps, summed per axis"),
     },
     "waypoints": {
         "points": Key(Items(Section(Waypoint), "waypoints", pair=_increasing("waypoint"),
-                            least=2), required=True,
+                            least=2, most=MAX_PIECES), required=True,
                       doc="at least 2; at rest at the first and the last; septic legs (C3)"),
     },
     "circle": _periodic("radius", "radius; starts at centre + (radius, 0)", "lap"),

@@ -12,7 +12,12 @@ campaign draws the analytic boundary of its heatmaps (:func:`alpha_range`,
 Approximations (docs/feasibility.md): perfect tracking (the FL feedback terms,
 the 10 Hz hold of the FL references and the NMPC transients are ignored); the
 inversion at the reference yaw psi_r; eta_r differentiated by central
-differences of step :data:`DIFF_STEP`. Under fault the yaw is uncontrolled
+differences of step :data:`DIFF_STEP`. The check of a scenario
+(:func:`flyable_problem`) samples the 10 ms grid and, on top of it, every piece
+of the reference (a septic step, a waypoint leg, a ramp, a lap) with
+:data:`PIECE_SAMPLES` points across its own time scale, with a difference step
+at most 1 / :data:`PIECE_SAMPLES` of it (:func:`flyable_grid`): a move much
+shorter than 10 ms is seen. Under fault the yaw is uncontrolled
 (28), so by default the roll/pitch torque demand may point any way in the body
 frame (``yaw="any"``); the gyroscopic torque of the yaw spin is ignored.
 """
@@ -34,9 +39,12 @@ DEMAND_STEP = 0.01  # [s] grid of the checks: the paper's attitude period (Sec. 
 DIFF_STEP = 1e-3  # [s] central-difference step on the angle references
 ROUNDING = 1e-12  # [-] of (Omega / Omega_max)^2: rounding of M^-1 products, far below a rotor's
 DEFAULT_BETA = FDISettings().beta  # [-] threshold ratio of (42), paper Sec. 4
+PIECE_SAMPLES = 64  # [-] points across the time scale of each piece of a reference
+MAX_PIECE_POINTS = 4096  # [-] points of one piece at most (a ramp of many short laps)
 
 __all__ = ["Demand", "demand", "healthy_speeds_sq", "check_flyable", "alpha_range", "harmless",
-           "time_grid", "flyable_problem", "DEMAND_STEP", "DIFF_STEP"]
+           "time_grid", "flyable_grid", "flyable_problem", "DEMAND_STEP", "DIFF_STEP",
+           "PIECE_SAMPLES"]
 
 
 @dataclass(frozen=True)
@@ -92,6 +100,22 @@ def _inversion(params: QuadParams, trajectory, t: np.ndarray) -> tuple[np.ndarra
     return T, eta
 
 
+def _inversion_arrays(params: QuadParams, trajectory, t: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_inversion` on whole arrays (``trajectory.sample``): the check of a scenario."""
+    acc, psi = trajectory.sample(t)
+    az = acc[:, 2] + params.g
+    up = az > 0.0  # else no upward thrust gives this acceleration
+    T, eta = np.full(len(t), np.nan), np.full((len(t), 3), np.nan)
+    eta[:, 2] = psi
+    v1, v2, a3, ps = acc[up, 0], acc[up, 1], az[up], psi[up]
+    T[up] = params.m * np.sqrt(v1 * v1 + v2 * v2 + a3 * a3)  # as invert_acceleration
+    cps, sps = np.cos(ps), np.sin(ps)
+    eta[up, 0] = np.arcsin(np.clip(params.m * (v1 * sps - v2 * cps) / T[up], -1.0, 1.0))
+    eta[up, 1] = np.arctan((v1 * cps + v2 * sps) / a3)
+    return T, eta
+
+
 def _body_rates(eta: np.ndarray, deta: np.ndarray, ddeta: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
     """omega and omega' [rad/s, rad/s^2] from Euler angles and their rates: (3a) inverted."""
@@ -111,7 +135,8 @@ def _body_rates(eta: np.ndarray, deta: np.ndarray, ddeta: np.ndarray
     return w, dw
 
 
-def demand(params: QuadParams, trajectory, t: np.ndarray) -> Demand:
+def demand(params: QuadParams, trajectory, t: np.ndarray, h=DIFF_STEP, *,
+           arrays: bool = False) -> Demand:  # fmt: skip
     """Thrust and torques a reference asks for on the grid ``t``, under perfect tracking.
 
     Parameters
@@ -121,20 +146,33 @@ def demand(params: QuadParams, trajectory, t: np.ndarray) -> Demand:
         ``trajectory(t) -> RefPoint`` [m, m/s, m/s^2, rad].
     t : array_like, shape (N,)
         Times [s].
+    h : float or array_like, shape (N,)
+        Central-difference step [s] (per point).
+    arrays : bool
+        Evaluate the reference on whole arrays (``trajectory.sample``; the same
+        formulas, rounded differently): the fast path of the scenario check.
 
     Returns
     -------
     Demand
         T = m ||acc + g e_z|| (1b); eta_r from the inversion of (1b)-(2) at psi_r;
         tau = J omega' + omega x J omega (3b) with omega from eta_r and its
-        central differences (step :data:`DIFF_STEP`).
+        central differences (step ``h``).
     """
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    h = DIFF_STEP
-    T, eta = _inversion(params, trajectory, t)
-    _, eta_m = _inversion(params, trajectory, t - h)
-    _, eta_p = _inversion(params, trajectory, t + h)
-    w, dw = _body_rates(eta, (eta_p - eta_m) / (2 * h), (eta_p - 2 * eta + eta_m) / h**2)
+    invert = _inversion_arrays if arrays else _inversion
+    if np.ndim(h):
+        h = np.asarray(h, dtype=float)
+        T, eta = invert(params, trajectory, t)
+        _, eta_m = invert(params, trajectory, t - h)
+        _, eta_p = invert(params, trajectory, t + h)
+        hc = h[:, None]
+        w, dw = _body_rates(eta, (eta_p - eta_m) / (2 * hc), (eta_p - 2 * eta + eta_m) / hc**2)
+    else:
+        T, eta = invert(params, trajectory, t)
+        _, eta_m = invert(params, trajectory, t - h)
+        _, eta_p = invert(params, trajectory, t + h)
+        w, dw = _body_rates(eta, (eta_p - eta_m) / (2 * h), (eta_p - 2 * eta + eta_m) / h**2)
     J = np.array([params.Jx, params.Jy, params.Jz])
     tau = J * dw + np.cross(w, J * w)  # (3b): J omega' = -omega x J omega + tau
     return Demand(t=t, u=np.column_stack([T, tau]), eta=eta)
@@ -145,13 +183,14 @@ def healthy_speeds_sq(params: QuadParams, dem: Demand) -> np.ndarray:
     return dem.u @ params.M_inv.T  # (21) Omega_r^2 = M^-1 u_r
 
 
-def check_flyable(params: QuadParams, trajectory, t_grid: np.ndarray) -> str | None:
+def check_flyable(params: QuadParams, trajectory, t_grid: np.ndarray, h=DIFF_STEP) -> str | None:
     """None if the healthy rotors can fly ``trajectory`` on ``t_grid``, else why (one line).
 
     The message names the first time and the rotor (the worst one at that time)
-    at which (21) leaves [0, Omega_max].
+    at which (21) leaves [0, Omega_max]. ``h``: the difference step, per point
+    (:func:`flyable_grid`).
     """
-    dem = demand(params, trajectory, t_grid)
+    dem = demand(params, trajectory, t_grid, h, arrays=True)
     bad_T = np.flatnonzero(~np.isfinite(dem.T))
     if bad_T.size:
         return (f"not flyable: at t = {dem.t[bad_T[0]]:.3f} s the reference accelerates "
@@ -255,10 +294,52 @@ def harmless(params: QuadParams, trajectory, rotor: int, alpha: float, t, *,
     return bool(np.all(residual <= threshold(params, beta)))  # (41)-(42)
 
 
+def flyable_grid(trajectory, t_end: float, step: float = DEMAND_STEP
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Times [s] and difference steps [s] on which a reference is checked over [0, t_end].
+
+    The grid of ``step`` (both ends included) plus, for each piece of the reference
+    (``trajectory.pieces``: a septic step, a waypoint leg, a ramp, a lap), at least
+    :data:`PIECE_SAMPLES` points across it, one per 1 / :data:`PIECE_SAMPLES` of its
+    time scale (at most :data:`MAX_PIECE_POINTS`). The difference step of a point is
+    :data:`DIFF_STEP`, or 1 / :data:`PIECE_SAMPLES` of the time scale of the shortest
+    piece within :data:`DIFF_STEP` of it: a move of 8 ms is sampled, and differenced,
+    on its own scale.
+    """
+    grids = [time_grid(0.0, t_end, step)]
+    pieces = [(max(0.0, a), min(float(t_end), b), s) for a, b, s in trajectory.pieces]
+    pieces = [p for p in pieces if p[1] > p[0]]
+    for a, b, scale in pieces:
+        n = min(MAX_PIECE_POINTS, max(PIECE_SAMPLES, math.ceil(PIECE_SAMPLES * (b - a) / scale)))
+        grids.append(np.linspace(a, b, n + 1))
+    t = np.unique(np.concatenate(grids))
+    h = np.full(len(t), DIFF_STEP)
+    for a, b, scale in pieces:
+        fine = scale / PIECE_SAMPLES
+        if fine < DIFF_STEP:
+            lo, hi = np.searchsorted(t, (a - DIFF_STEP, b + DIFF_STEP))
+            h[lo:hi] = np.minimum(h[lo:hi], fine)
+    return t, h
+
+
+_checked: dict[str, tuple[str, str] | None] = {}  # flyable_problem per reference, vehicle, length
+
+
 def flyable_problem(scenario) -> tuple[str, str] | None:
-    """("trajectory", why) when the scenario's vehicle cannot fly its reference, else None."""
+    """("trajectory", why) when the scenario's vehicle cannot fly its reference over the
+    scenario's duration (:func:`flyable_grid`), else None.
+
+    Remembered per trajectory section, vehicle and duration: the cases of a
+    campaign that change only their faults are checked once.
+    """
     from .trajectory import make_trajectory
 
-    traj = make_trajectory(scenario.trajectory, scenario.duration)
-    why = check_flyable(scenario.vehicle.params(), traj, time_grid(0.0, scenario.duration))
-    return ("trajectory", why) if why else None
+    key = repr((scenario.trajectory, scenario.vehicle, float(scenario.duration)))
+    if key not in _checked:
+        traj = make_trajectory(scenario.trajectory, scenario.duration)
+        t, h = flyable_grid(traj, scenario.duration)
+        why = check_flyable(scenario.vehicle.params(), traj, t, h)
+        if len(_checked) >= 256:
+            _checked.clear()
+        _checked[key] = ("trajectory", why) if why else None
+    return _checked[key]

@@ -138,6 +138,22 @@ class Reference:
         """Time after which the reference is at rest at its final point [s]."""
         return 0.0
 
+    @property
+    def pieces(self) -> tuple[tuple[float, float, float], ...]:
+        """``(start, end, time scale)`` [s] of each piece of the formula (a septic step, a
+        waypoint leg, a ramp or a lap of a closed path): a check of the reference samples
+        each piece by its own time scale (:func:`quadftc_pyomo.feasibility.flyable_grid`)."""
+        return ()
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Acceleration [m/s^2] (N, 3) and yaw psi_r [rad] (N,) at the times ``t`` (N,)."""
+        t = np.asarray(t, dtype=float)
+        acc, psi = np.zeros((len(t), 3)), np.zeros(len(t))
+        for k, tk in enumerate(t):
+            ref = self(float(tk))
+            acc[k], psi[k] = ref.acc, ref.psi
+        return acc, psi
+
     def initial_state(self) -> np.ndarray:
         """Plant state at t = 0: at the start point, level, at rest (12,)."""
         return make_state(pos=self(0.0).pos)
@@ -193,6 +209,26 @@ class Trajectory(Reference):
     @property
     def end(self) -> float:
         return max((st.t0 + st.T for st in self.steps), default=0.0)
+
+    @property
+    def pieces(self) -> tuple[tuple[float, float, float], ...]:
+        return tuple((st.t0, st.t0 + st.T, st.T) for st in self.steps)
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`Reference.sample`: each step adds s'' D / T^2 on its support only."""
+        t = np.asarray(t, dtype=float)
+        acc = np.zeros((len(t), 3))
+        order = np.argsort(t, kind="stable")
+        ts = t[order]
+        for st in self.steps:
+            lo, hi = np.searchsorted(ts, (st.t0, st.t0 + st.T), side="right")
+            idx = order[lo:hi]
+            u = (t[idx] - st.t0) / st.T
+            inside = u < 1.0
+            idx, u = idx[inside], u[inside]
+            dds = 420.0 * u * u * (1.0 - u) ** 2 * (1.0 - 2.0 * u)  # s''(u), as _smooth_step
+            acc[idx, st.axis] += st.D * dds / st.T**2
+        return acc, np.zeros(len(t))
 
     def __repr__(self) -> str:
         return f"Trajectory(kind={self.kind!r}, duration={self.duration}, steps={len(self.steps)})"
@@ -265,6 +301,27 @@ class Waypoints(Reference):
     def end(self) -> float:
         return self.times[-1]
 
+    @property
+    def pieces(self) -> tuple[tuple[float, float, float], ...]:
+        ts = self.times
+        return tuple((ts[k], ts[k + 1], ts[k + 1] - ts[k]) for k in range(len(ts) - 1))
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`Reference.sample` (the septic Hermite legs of ``__call__``)."""
+        t = np.asarray(t, dtype=float)
+        acc = np.zeros((len(t), 3))
+        ts = np.asarray(self.times)
+        inside = (t > ts[0]) & (t < ts[-1])
+        ti = t[inside]
+        k = np.clip(np.searchsorted(ts, ti, side="right") - 1, 0, len(ts) - 2)
+        h = ts[k + 1] - ts[k]
+        up = ((ti - ts[k]) / h)[:, None] ** _N[None, :-2]  # u^0 .. u^5
+        ddw = (up * (_N[2:] * (_N[2:] - 1.0))) @ _HERMITE7[:, 2:].T  # (n, 3) weights
+        basis = np.stack([self.points[k + 1] - self.points[k], h[:, None] * self.vels[k],
+                          h[:, None] * self.vels[k + 1]], axis=1)  # (n, 3 terms, 3 axes)
+        acc[inside] = np.einsum("nj,njk->nk", ddw, basis) / (h * h)[:, None]
+        return acc, np.zeros(len(t))
+
 
 # ------------------------------------------------------------ closed paths
 Shape = Callable[[float], tuple[tuple[float, float], tuple[float, float], tuple[float, float]]]
@@ -334,6 +391,17 @@ class PeriodicPath(Reference):
     @property
     def end(self) -> float:
         return self.t_down + self.ramp
+
+    @property
+    def pieces(self) -> tuple[tuple[float, float, float], ...]:
+        """The two ramps (on the scale of the ramp or of a lap, the shorter) and the first
+        lap at full speed (each later lap asks for the same)."""
+        R, td, lap = self.ramp, self.t_down, 2.0 * math.pi / self.w
+        scale = min(R, lap)
+        out = [(0.0, R, scale), (td, td + R, scale)]
+        if td > R:
+            out.append((R, min(td, R + lap), lap))
+        return tuple(out)
 
 
 # ------------------------------------------------------------ factory

@@ -113,6 +113,7 @@ class Items(Check):
     noun: str
     pair: Callable[[Any, Any, str], Problem] | None = None
     least: int = 0
+    most: int | None = None
     kind = "list"
 
     def parse(self, c: Checker, key: str, value: Any, default: Any, ctx: Mapping) -> tuple:
@@ -123,6 +124,8 @@ class Items(Check):
             c.fail(key, f"must be {what}{none}; got {show(value)}")
         if len(value) < self.least:
             c.fail(key, f"must be {what}, at least {self.least}; got {len(value)}")
+        if self.most is not None and len(value) > self.most:
+            c.fail(key, f"must be {what}, at most {self.most} (sanity bound); got {len(value)}")
         out: list = []
         for j, v in enumerate(value):
             obj = self.item.parse(c, join(key, j), v, MISSING, ctx)
@@ -137,6 +140,8 @@ class Items(Check):
 
     def allowed(self) -> str:
         size = f"at least {self.least} items" if self.least else "possibly empty"
+        if self.most is not None:
+            size += f", at most {self.most}"
         return f"a list, {size}; each item below"
 
 

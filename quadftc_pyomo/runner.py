@@ -211,18 +211,24 @@ def run(
 
 
 def _check_duration(sc: Scenario, duration: float | None) -> None:
-    """UserError for a ``--duration`` override out of range or beyond a run's cost bounds."""
+    """UserError for a ``--duration`` override out of range, beyond a run's cost bounds, or
+    longer than a reference the vehicle can fly: the scenario's checks on the run flown."""
     from dataclasses import replace
 
-    from .scenario import MAX_DURATION, check_run_cost
+    from .scenario import MAX_DURATION, check_scenario
 
     if duration is None:
         return
-    if not 0 < duration <= MAX_DURATION:
-        raise UserError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {duration}")
-    problem = check_run_cost(replace(sc, duration=float(duration)))
+    if isinstance(duration, bool) or not isinstance(duration, int | float) \
+            or not 0 < duration <= MAX_DURATION:
+        raise UserError(f"--duration must be a number in (0, {MAX_DURATION:g}] s, got "
+                        f"{duration!r}")
+    flown = replace(sc, duration=float(duration),
+                    faults=tuple(f for f in sc.faults if f.t < duration))  # as simulate()
+    problem = check_scenario(flown)
     if problem is not None:
-        raise UserError(f"--duration {duration:g}: {problem[1]}")
+        what = "" if problem[0] == "duration" else f"{problem[0]}: "
+        raise UserError(f"--duration {duration:g}: {what}{problem[1]}")
 
 
 def _simulate(sc: Scenario, solver, duration, progress: bool) -> SimulationResult:
@@ -270,6 +276,32 @@ def report(result: SimulationResult) -> None:
         print(f"warning: {w}", file=sys.stderr)
 
 
+def run_reported(sc: Scenario, out, **kwargs) -> int:
+    """:func:`run` into ``out``, its report, and the exit code of its outcome.
+
+    A stop signal that arrives after the run's last step (while its results are
+    written or reported) does not change what the run is: ``summary.json`` says
+    ``completed`` (or its outcome), the command exits with that outcome's code
+    and says on stderr that the signal came too late to stop anything. A run
+    stopped before its end is ``interrupted`` and exits 130 / 143. Never both.
+    """
+    import signal
+
+    with StopGuard() as guard:  # outermost: the run's own guard nests in it
+        result = run(sc, out, **kwargs)
+        report(result)
+        late = guard.consume()
+    if result.outcome is not Outcome.COMPLETED:
+        why = f" ({result.detail})" if result.detail else ""
+        kind = "interrupted" if result.outcome is Outcome.INTERRUPTED else "error"
+        print(f"{kind}: {result.outcome.message}{why}; its results were written to "
+              f"{result.folder}/", file=sys.stderr)  # fmt: skip
+    if late is not None and result.outcome is not Outcome.INTERRUPTED:
+        print(f"note: {signal.Signals(late).name} arrived after the run's last step; the run "
+              f"is {result.outcome.value} and its results are written", file=sys.stderr)
+    return exit_code(result.outcome, result.stop_signal)
+
+
 def run_cli(args) -> int:
     """``python -m quadftc_pyomo run SCENARIO [--out DIR] [--solver ...] [--force]``."""
     from .scenario import load_scenario
@@ -277,13 +309,6 @@ def run_cli(args) -> int:
     sc = load_scenario(args.scenario)
     out = Path("results") / sc.name if args.out is None else args.out
     show = not args.quiet and sys.stderr.isatty()
-    result = run(sc, out, solver=args.solver, duration=args.duration,
-                 figures=not args.no_figures, progress=show,
-                 force=bool(getattr(args, "force", False)))  # fmt: skip
-    report(result)
-    if result.outcome is not Outcome.COMPLETED:
-        why = f" ({result.detail})" if result.detail else ""
-        kind = "interrupted" if result.outcome is Outcome.INTERRUPTED else "error"
-        print(f"{kind}: {result.outcome.message}{why}; its results were written to "
-              f"{result.folder}/", file=sys.stderr)  # fmt: skip
-    return exit_code(result.outcome, result.stop_signal)
+    return run_reported(sc, out, solver=args.solver, duration=args.duration,
+                        figures=not args.no_figures, progress=show,
+                        force=bool(getattr(args, "force", False)))  # fmt: skip

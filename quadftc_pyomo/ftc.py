@@ -17,6 +17,7 @@ body rates), not rotor speeds. Example with a user's own plant:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from time import perf_counter
@@ -35,6 +36,62 @@ from .trajectory import RefPoint, make_trajectory
 
 TIME_TOL = 1e-3
 """Tolerated mismatch between a measurement's time and the schedule, in plant periods."""
+
+MEASURED = (("pos", "m"), ("vel", "m/s"), ("eta", "rad"), ("omega", "rad/s"))
+"""The vector fields of a :class:`Measurement` and their units (each 3 finite numbers)."""
+
+
+def _show(v) -> str:
+    """``repr(v)`` on one line, at most 60 characters."""
+    text = " ".join(repr(v).split())
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _vector(name: str, v, unit: str) -> np.ndarray:
+    """``v`` as a float array of shape (3,), or ValueError naming the field (not finiteness)."""
+    if isinstance(v, np.ndarray) and v.shape == (3,) and v.dtype == np.float64:
+        return v
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"measurement {name} must be 3 numbers [{unit}]; got {_show(v)}") \
+            from None
+    if a.shape != (3,):
+        what = "a scalar" if a.ndim == 0 else f"shape {a.shape}"
+        raise ValueError(f"measurement {name} must be 3 numbers [{unit}], shape (3,); got "
+                         f"{what}: {_show(v)}")
+    return a
+
+
+def checked_measurement(meas) -> Measurement:
+    """``meas`` with every field checked: ``t`` a finite number, ``pos``, ``vel``, ``eta``,
+    ``omega`` (and ``omega_fdi`` if given) 3 finite numbers each.
+
+    Raises
+    ------
+    ValueError
+        Naming the field and what it holds (a missing field, None, a scalar, a wrong
+        shape, NaN or infinity).
+    """
+    for name in ("t", *(n for n, _ in MEASURED)):
+        if not hasattr(meas, name):
+            raise ValueError(f"measurement has no field {name!r}: pass a "
+                             f"quadftc_pyomo.Measurement(t, pos, vel, eta, omega)")
+    t = meas.t
+    if isinstance(t, bool) or not isinstance(t, int | float | np.integer | np.floating) \
+            or not math.isfinite(t):
+        raise ValueError(f"measurement t must be a finite number [s]; got {_show(t)}")
+    fields = {n: _vector(n, getattr(meas, n), u) for n, u in MEASURED}
+    w_fdi = getattr(meas, "omega_fdi", None)
+    if w_fdi is not None:
+        fields["omega_fdi"] = _vector("omega_fdi", w_fdi, "rad/s")
+    if not all(np.isfinite(v).all() for v in fields.values()):
+        name = next(n for n, v in fields.items() if not np.isfinite(v).all())
+        raise ValueError(f"measurement {name} must be finite; got {_show(fields[name])}")
+    if isinstance(meas, Measurement) and all(getattr(meas, n) is v for n, v in fields.items()):
+        return meas  # the package's own loop: nothing to convert
+    return Measurement(float(t), fields["pos"], fields["vel"], fields["eta"], fields["omega"],
+                       fields.get("omega_fdi"))
 
 
 def steps_per(plant_hz: float, rate_hz: float) -> int:
@@ -165,6 +222,10 @@ class FaultTolerantController:
         oracle: bool = False,
         rotor: RotorModel = INSTANT,
     ) -> None:
+        if omega0 is not None:
+            omega0 = _vector("omega0", omega0, "rad/s")
+            if not np.isfinite(omega0).all():
+                raise ValueError(f"omega0 must be finite; got {_show(omega0)}")
         self.params = params
         self.oracle = bool(oracle)
         self.schedule = Schedule.from_rates(rates)
@@ -226,6 +287,14 @@ class FaultTolerantController:
         """Oracle baseline only: ``rotor`` is stuck at ``stuck_speed`` [rpm] from ``t`` [s]."""
         if not self.oracle:
             raise RuntimeError("inform_fault() is for the oracle baseline (oracle=True)")
+        if isinstance(rotor, bool) or rotor not in (1, 2, 3, 4):
+            raise ValueError(f"inform_fault rotor must be 1, 2, 3 or 4; got {_show(rotor)}")
+        for name, v in (("t", t), ("stuck_speed", stuck_speed)):
+            if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating) \
+                    or not math.isfinite(v):
+                raise ValueError(f"inform_fault {name} must be a finite number; got {_show(v)}")
+        if stuck_speed < 0.0:
+            raise ValueError(f"inform_fault stuck_speed must be >= 0 rpm; got {stuck_speed!r}")
         self.modes.inform(t, rotor, float(stuck_speed) ** 2)
 
     def reads_due(self) -> dict[str, bool]:
@@ -252,7 +321,15 @@ class FaultTolerantController:
         -------
         ControlOutput
             ``speeds_ref``: hold them over ``[t, t + dt)``.
+
+        Raises
+        ------
+        ValueError
+            Bad input, naming the field: a field missing, not 3 numbers, not finite,
+            or ``t`` off the schedule. Nothing is flown: the safe command (D6)
+            answers a solver failure, not bad input.
         """
+        meas = checked_measurement(meas)
         n = self._check_time(meas.t)
         if n == 0 and not self._omega0_given:
             self.fdi = FDI(*self._fdi_args, omega0=meas.fdi_rates, tau_m=self._fdi_tau)
@@ -279,15 +356,16 @@ class FaultTolerantController:
         """Close the FDI period that ends at the last measurement of a run, if one does.
 
         Commands nothing: call it once after the last :meth:`step`, with the
-        measurement at ``t = steps * dt``.
+        measurement at ``t = steps * dt`` (checked as by :meth:`step`).
         """
+        meas = checked_measurement(meas)
         n = self._check_time(meas.t)
         return self._fdi_sample(meas) if self.schedule.fdi_due(n) else None
 
     # ------------------------------------------------------------------ blocks
     def _check_time(self, t: float) -> int:
         n, dt = self._n, self.schedule.dt
-        if abs(float(t) - n * dt) > TIME_TOL * dt:
+        if not abs(float(t) - n * dt) <= TIME_TOL * dt:  # NaN is off the schedule too
             raise ValueError(f"measurement at t = {t} s, but the controller is at step {n} "
                              f"(t = {n * dt} s): call step() once every dt = {dt} s")
         return n

@@ -50,9 +50,18 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     return campaign_cli(args)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (``error: ...``) and exit code 2."""
+
+    def error(self, message: str):
+        from .schema import printable
+
+        self.exit(2, f"error: {self.prog}: {printable(message)} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the package's command line."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m quadftc_pyomo",
         description="Hierarchical FTC of a quadcopter under a stuck rotor (Pyomo + IPOPT).",
     )

@@ -309,3 +309,22 @@ def test_a_stop_in_the_pool_is_not_an_error_row(tmp_path, monkeypatch):
     assert code == 130 and "interrupted" in err
     assert not (tmp_path / "c" / "rows.jsonl").read_text()
     json.loads((tmp_path / "c" / "campaign.json").read_text())
+
+
+@pytest.mark.parametrize("address", ["", "garbage", "tcp://", "tcp://127.0.0.1:notaport",
+                                     "udp://host:1", "tcp://a b:1"])
+def test_a_bad_scheduler_address_is_one_line_before_anything_runs(tmp_path, address):
+    code, out, err = _cli(TINY, "--out", tmp_path / "o", "--scheduler", address)
+    assert code == 2 and err.strip().splitlines() == [
+        f"error: --scheduler must be a Dask scheduler address such as tcp://host:8786; got "
+        f"{address.strip()!r}"] and not out
+    assert not (tmp_path / "o").exists()
+
+
+def test_argument_errors_are_one_line(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["campaign", str(TINY), "--workers", "1e3"])
+    assert info.value.code == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "error: python -m quadftc_pyomo campaign: argument --workers: invalid int value: "
+        "'1e3' (see --help)"]

@@ -158,6 +158,10 @@ def campaign_cli(args: argparse.Namespace) -> int:
 
     campaign = load_campaign(args.file)
     workers = _workers(args.workers)
+    if args.scheduler is not None:
+        from .dask_exec import scheduler_address
+
+        scheduler_address(args.scheduler)  # a bad address: one line, before anything else
     if args.rerun is not None:
         return rerun(campaign, args.rerun, args.out)
     if args.out is not None and not str(args.out).strip():

@@ -12,6 +12,8 @@ retried by the scheduler on another worker up to its ``allowed-failures``
 
 from __future__ import annotations
 
+import socket
+import sys
 import time
 from collections.abc import Callable, Iterable
 
@@ -24,6 +26,37 @@ CONNECT_TIMEOUT_S = 5.0
 
 POLL_S = 0.2
 """[s] longest wait between two checks for a stop signal."""
+
+
+def scheduler_address(address: str) -> tuple[str, int]:
+    """(host, port) of ``tcp://host:port`` (or ``host:port``); UserError naming the option."""
+    from urllib.parse import urlsplit
+
+    text = str(address).strip()
+    bad = (f"--scheduler must be a Dask scheduler address such as tcp://host:8786; got "
+           f"{text!r}")
+    if not text or len(text) > 300 or any(c.isspace() for c in text):
+        raise UserError(bad)
+    parts = urlsplit(text if "://" in text else f"tcp://{text}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in ("tcp", "tls") or not parts.hostname or port is None:
+        raise UserError(bad)
+    return parts.hostname, port
+
+
+def _collect_quietly() -> None:
+    """Collect garbage with the 'Exception ignored' messages of ``__del__`` silenced."""
+    import gc
+
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
 
 
 def _task(scenario: dict, source: str) -> dict | None:
@@ -41,18 +74,27 @@ class DaskExecutor:
     """
 
     def __init__(self, address: str) -> None:
+        host, port = scheduler_address(address)
         try:
             from distributed import Client
         except ImportError:
             raise UserError("--scheduler needs Dask: pip install 'quadftc-pyomo[dask]' "
                             "(dask[distributed])") from None
+        try:  # first a plain TCP connection: a failed Client prints a traceback when collected
+            socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
+        except OSError as exc:
+            raise UserError(f"--scheduler {address}: cannot reach the Dask scheduler within "
+                            f"{CONNECT_TIMEOUT_S:g} s ({exc.strerror or exc})") from None
+        why = None
         try:
             self.client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s",
                                  set_as_default=False)  # fmt: skip
-        except (OSError, TimeoutError, ValueError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if why is not None:
+            _collect_quietly()  # the half-made Client, outside the except: no traceback left
             raise UserError(f"--scheduler {address}: cannot reach the Dask scheduler "
-                            f"within {CONNECT_TIMEOUT_S:g} s ({why})") from None
+                            f"within {CONNECT_TIMEOUT_S:g} s ({why})")
 
     def run(self, tasks: Iterable[tuple[str, dict, str]],
             on_row: Callable[[str, dict | None], None],

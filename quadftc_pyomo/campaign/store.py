@@ -200,8 +200,9 @@ def _default(obj):
 def _salvage(line: bytes) -> list[tuple[bytes, dict]]:
     """Rows found whole inside a line that is not one row (each starts with ``{"hash"``)."""
     text = line.decode("utf-8", "surrogateescape")
-    found, pos = [], text.find('{"hash"')
-    while pos >= 0 and len(found) < 1000:
+    found, pos, tries = [], text.find('{"hash"'), 0
+    while pos >= 0 and tries < 10_000:  # bounded: a line of garbage costs little
+        tries += 1
         try:
             value, end = _DECODER.raw_decode(text, pos)
             raw = text[pos:end].encode("utf-8")  # strict: no byte that is not UTF-8

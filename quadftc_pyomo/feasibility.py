@@ -41,6 +41,8 @@ ROUNDING = 1e-12  # [-] of (Omega / Omega_max)^2: rounding of M^-1 products, far
 DEFAULT_BETA = FDISettings().beta  # [-] threshold ratio of (42), paper Sec. 4
 PIECE_SAMPLES = 64  # [-] points across the time scale of each piece of a reference
 MAX_PIECE_POINTS = 4096  # [-] points of one piece at most (a ramp of many short laps)
+EDGE = 1e-5  # [-] of a piece's time scale: where its ends are sampled, inside and outside
+EDGE_MIN = 1e-7  # [s] closest sample to an end (rounding of the differences beyond)
 
 __all__ = ["Demand", "demand", "healthy_speeds_sq", "check_flyable", "alpha_range", "harmless",
            "time_grid", "flyable_grid", "flyable_problem", "DEMAND_STEP", "DIFF_STEP",
@@ -304,16 +306,29 @@ def flyable_grid(trajectory, t_end: float, step: float = DEMAND_STEP
     time scale (at most :data:`MAX_PIECE_POINTS`). The difference step of a point is
     :data:`DIFF_STEP`, or 1 / :data:`PIECE_SAMPLES` of the time scale of the shortest
     piece within :data:`DIFF_STEP` of it: a move of 8 ms is sampled, and differenced,
-    on its own scale.
+    on its own scale. The references are C3: the torque demand may jump where two
+    pieces join (the snap does), so each end of a piece is also sampled just inside
+    and just outside (:data:`EDGE` of its scale), with a difference stencil on one side.
     """
-    grids = [time_grid(0.0, t_end, step)]
-    pieces = [(max(0.0, a), min(float(t_end), b), s) for a, b, s in trajectory.pieces]
+    t_end = float(t_end)
+    grid = time_grid(0.0, t_end, step)
+    ts, hs = [grid], [np.full(len(grid), DIFF_STEP)]
+    pieces = [(max(0.0, a), min(t_end, b), s) for a, b, s in trajectory.pieces]
     pieces = [p for p in pieces if p[1] > p[0]]
     for a, b, scale in pieces:
         n = min(MAX_PIECE_POINTS, max(PIECE_SAMPLES, math.ceil(PIECE_SAMPLES * (b - a) / scale)))
-        grids.append(np.linspace(a, b, n + 1))
-    t = np.unique(np.concatenate(grids))
-    h = np.full(len(t), DIFF_STEP)
+        ts.append(np.linspace(a, b, n + 1))
+        hs.append(np.full(n + 1, DIFF_STEP))
+        e = min(max(EDGE * scale, EDGE_MIN), 0.25 * scale)
+        edges = np.array([a - e, a + e, b - e, b + e])
+        keep = (edges >= 0.0) & (edges <= t_end)
+        ts.append(edges[keep])
+        hs.append(np.full(int(keep.sum()), 0.5 * e))  # the stencil stays on one side
+    t, h = np.concatenate(ts), np.concatenate(hs)
+    order = np.lexsort((h, t))  # by time, the smallest step first
+    t, h = t[order], h[order]
+    first = np.r_[True, np.diff(t) > 0.0]
+    t, h = t[first], h[first]
     for a, b, scale in pieces:
         fine = scale / PIECE_SAMPLES
         if fine < DIFF_STEP:

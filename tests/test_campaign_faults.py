@@ -14,6 +14,8 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from quadftc_pyomo.campaign import command, engine, pool, spec, worker
 from quadftc_pyomo.campaign.cases import expand
@@ -328,3 +330,45 @@ def test_argument_errors_are_one_line(capsys):
     assert capsys.readouterr().err.splitlines() == [
         "error: python -m quadftc_pyomo campaign: argument --workers: invalid int value: "
         "'1e3' (see --help)"]
+
+
+_VALID = {"name": "p", "base": {"name": "p", "duration": 1.0}, "set": {"rates.fdi_hz": 1000},
+          "duration_after_fault": 0.2,
+          "axes": {"rotor": [1, 4], "alpha": {"start": 0.5, "stop": 0.6, "step": 0.1},
+                   "fault_time": [0.3], "baseline": ["paper", "no_ftc"],
+                   "variant": {"a": {}, "b": {"controller.position.inversion": "attitude"}}},
+          "zip": [["rotor", "baseline"]]}
+_PATHS = [("name",), ("base",), ("base", "duration"), ("set",), ("set", "rates.fdi_hz"),
+          ("duration_after_fault",), ("timeout_s",), ("axes",), ("axes", "rotor"),
+          ("axes", "alpha"), ("axes", "alpha", "step"), ("axes", "alpha", "stop"),
+          ("axes", "variant"), ("axes", "variant", "b"), ("axes", "second_event"),
+          ("axes", "seed"), ("axes", "controller.fault.horizon"), ("zip",), ("axes", "x..y")]
+_SCALAR = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20),
+                    st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
+                    st.sampled_from(["hold", "none", "paper", "a.b", "rotor", "x" * 300]))
+_VALUE = st.recursive(_SCALAR, lambda kids: st.lists(kids, max_size=3)
+                      | st.dictionaries(st.one_of(st.text(max_size=8), st.integers()), kids,
+                                        max_size=3), max_leaves=8)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(path=st.sampled_from(_PATHS), value=_VALUE)
+def test_generated_campaign_values_run_or_are_one_line(tmp_path_factory, path, value):
+    import copy
+
+    import yaml
+
+    d = copy.deepcopy(_VALID)
+    node = d
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    folder = tmp_path_factory.mktemp("gen")
+    f = folder / "gen.yaml"
+    f.write_text(yaml.safe_dump(d, allow_unicode=True))
+    code, _, err = _cli(f, "--out", folder / "o", "--report-only", "--no-report")
+    lines = [x for x in err.splitlines() if not x.startswith("warning:")]
+    assert code in (0, 2, 7) and "Traceback" not in err, err
+    if code == 2:
+        assert len(lines) == 1 and lines[0].startswith(f"error: {f}: "), lines
+    assert not (folder / "o" / "rows.jsonl").exists()  # --report-only writes no store

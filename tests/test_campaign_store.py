@@ -396,3 +396,17 @@ def test_generated_faults_lose_no_row_and_keep_no_bad_one(rows, data):
         again = Store(folder)  # and opening it again changes nothing
         again.close()
         assert not again.rejected and again.rows == s.rows
+
+
+@pytest.mark.parametrize("kind", ["foreign", "file", "nul", "too_long"])
+def test_an_out_that_is_no_campaign_folder_is_refused_untouched(tmp_path, kind):
+    out = {"foreign": tmp_path / "mine", "file": tmp_path / "f.txt", "nul": "a\0b",
+           "too_long": tmp_path / ("x" * 5000)}[kind]
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "thesis.tex").write_text("keep me")
+    (tmp_path / "f.txt").write_text("keep me too")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    for extra in ((), ("--report-only",)):
+        code, _, err = _cli(TINY, "--out", out, "--no-report", "--quiet", *extra)
+        assert code == 2 and len(err.strip().splitlines()) == 1 and "--out" in err, err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before

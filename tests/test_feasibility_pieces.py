@@ -61,7 +61,8 @@ def test_the_grid_holds_every_piece_with_its_own_samples_and_step():
     inside = (t >= 0.5034) & (t <= 0.5114)
     assert inside.sum() >= F.PIECE_SAMPLES + 1
     assert np.all(h[inside] <= 0.008 / F.PIECE_SAMPLES + 1e-15)
-    assert np.all(h[t > 0.6] == F.DIFF_STEP)  # the long move keeps the 1 ms step
+    away = (t > 0.6) & (np.abs(t - 1.5) > 1e-3)  # the long move, away from its end
+    assert np.all(h[away] == F.DIFF_STEP)  # keeps the 1 ms step
     assert set(np.round(np.arange(0.0, 2.0001, 0.01), 9)) <= set(np.round(t, 9))  # 10 ms kept
     # only the run flown: a piece after the end adds nothing
     t2, _ = F.flyable_grid(traj, 0.4)
@@ -136,8 +137,24 @@ def test_the_demand_of_the_check_matches_the_point_by_point_demand():
     traj = make_trajectory(TrajectorySettings(kind="paper"), 4.0)
     t, h = F.flyable_grid(traj, 4.0)
     a, b = F.demand(p, traj, t, h), F.demand(p, traj, t, h, arrays=True)
-    assert np.allclose(a.u, b.u, rtol=1e-9, atol=1e-12)
+    assert np.allclose(a.u, b.u, rtol=1e-9, atol=1e-9)
     # the 10 ms demand of the campaign analysis is the scalar one, unchanged
     grid = F.time_grid(0.0, 4.0)
     assert np.array_equal(F.demand(p, traj, grid).u, F.demand(p, traj, grid, F.DIFF_STEP).u)
     assert math.isclose(F.DIFF_STEP, 1e-3)
+
+
+def test_the_demand_that_jumps_where_a_leg_starts_is_sampled_at_the_join():
+    # C3 legs: the snap, hence the torque, jumps at a waypoint; the largest demand of this
+    # leg is right after its start (2 % beyond a rotor's range), gone 2 ms later
+    params = {"points": [{"t": 0.8523, "position": [-0.2708, 0.4579, 1.0068]},
+                         {"t": 1.3165, "position": [-0.1391, 0.0283, 0.9245]},
+                         {"t": 1.8383, "position": [-0.3691, 0.1246, 0.8846]}]}
+    with pytest.raises(ScenarioError, match=r"at t = 0\.852 s rotor 2 would need Omega\^2 = "
+                                            r"-0\.021"):
+        scenario_from_dict({"name": "s", "duration": 2.0,
+                            "trajectory": {"kind": "waypoints", "params": params}})
+    traj = make_trajectory(TrajectorySettings(kind="waypoints", params=params), 2.0)
+    t, h = F.flyable_grid(traj, 2.0)
+    k = np.searchsorted(t, 0.8523, side="right")  # the first point after the join
+    assert 0.0 < t[k] - 0.8523 < 1e-4 and h[k] <= (t[k] - 0.8523) / 2 + 1e-15

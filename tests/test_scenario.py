@@ -296,7 +296,7 @@ BAD = [
      "{centre: [0, 0], size: 1, period: 6, turns: 0}}\n", ["trajectory.params.turns", "(0, inf)"]),
     ("too_aggressive", "name: a\nduration: 4\ntrajectory: {kind: steps, params: {start: [0, 0, 1], "
      "moves: [{axis: x, t0: 0.5, T: 0.6, D: 1.0}]}}\n",
-     ["trajectory: not flyable", "at t = 0.629 s rotor 1", "outside [0, Omega_max]"]),
+     ["trajectory: not flyable", "at t = 0.500 s rotor 1", "outside [0, Omega_max]"]),
     ("circle_too_fast", "name: a\nduration: 4\n"
      "trajectory: {kind: circle, params: {centre: [0, 0], radius: 0.5, period: 1}}\n",
      ["trajectory: not flyable", "rotor 3"]),

@@ -117,9 +117,10 @@ def rerun(campaign: Campaign, prefix: str, out: str | None) -> int:
     cases = expand(campaign)
     hits = [c for c in cases if c.hash.startswith(prefix.lower())] if prefix else []
     if len(hits) != 1:
-        why = "no case" if not hits else f"{len(hits)} cases"
-        raise UserError(f"{campaign.source}: --rerun {prefix}: {why} of this campaign has that "
-                        "hash (the cases change when the campaign or its base changes)")
+        why = "no case of this campaign has" if not hits else \
+            f"{len(hits)} cases of this campaign have"
+        raise UserError(f"{campaign.source}: --rerun {prefix}: {why} that hash (the cases "
+                        "change when the campaign or its base changes)")
     case = hits[0]
     sc = scenario_from_dict(case.scenario, source=f"{campaign.source}: {case.describe()}")
     return run_reported(sc, out, progress=sys.stderr.isatty())
@@ -155,6 +156,7 @@ def campaign_cli(args: argparse.Namespace) -> int:
     from .cases import expand
     from .engine import print_summary, run_campaign
     from .spec import load_campaign
+    from .store import check_out
 
     campaign = load_campaign(args.file)
     workers = _workers(args.workers)
@@ -166,7 +168,7 @@ def campaign_cli(args: argparse.Namespace) -> int:
         return rerun(campaign, args.rerun, args.out)
     if args.out is not None and not str(args.out).strip():
         raise UserError("--out must name a folder; got an empty string")
-    out = Path(args.out) if args.out else DEFAULT_ROOT / campaign.name
+    out = check_out(args.out if args.out else DEFAULT_ROOT / campaign.name)
     cases = expand(campaign)  # every case validated before anything runs
     compare = 0 if args.report_only else _compare(args.compare_workers, len(cases))
     n = workers or os.cpu_count() or 1

@@ -273,7 +273,7 @@ def estimate_seconds(cases: list[Case], workers: int) -> float:
 
 def pending(out: str | os.PathLike, cases: list[Case]) -> list[Case]:
     """The cases without a row in the store at ``out`` (read without writing anything)."""
-    done = Store(out, write=False).finished() if Path(out).is_dir() else set()
+    done = Store(out, write=False).finished()
     return [c for c in cases if c.hash not in done]
 
 

@@ -268,7 +268,10 @@ def _base(c: Fail, file: str, raw: Any) -> dict:
 
     if isinstance(raw, str):
         path = os.path.join(os.path.dirname(file), raw)
-        return scenario_to_dict(load_scenario(path))
+        try:
+            return scenario_to_dict(load_scenario(path))
+        except ScenarioError as exc:  # named from the campaign file: c.yaml: base: ...
+            c.fail("base", shorten(str(exc), 400))
     if isinstance(raw, Mapping):
         return scenario_to_dict(scenario_from_dict(dict(raw), source=f"{file}: base"))
     c.fail("base", f"must be a scenario file name or a scenario mapping; got {show(raw)}")

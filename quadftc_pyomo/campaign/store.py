@@ -267,7 +267,7 @@ def _read_store(path: Path) -> bytes:
     """The bytes of ``rows.jsonl`` (b"" if missing); UserError for a file that is no store."""
     try:
         st = os.stat(path)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):
         return b""
     except OSError as exc:
         raise UserError(f"{path}: cannot read it: {exc.strerror or exc}") from None
@@ -285,6 +285,29 @@ def _read_store(path: Path) -> bytes:
             return fh.read(MAX_STORE_BYTES + 1)[:MAX_STORE_BYTES]
     except OSError as exc:
         raise UserError(f"{path}: cannot read it: {exc.strerror or exc}") from None
+
+
+MARKERS = (ROWS, REJECTED, "campaign.json", ".lock", "timing.json", "speedup.json")
+"""Files that make a folder a campaign folder: any other non-empty folder is not written."""
+
+
+def check_out(out: str | os.PathLike) -> Path:
+    """``out`` as a Path, or UserError (one line): a NUL byte, a name too long, or an
+    existing non-empty folder that is not a campaign folder (none of :data:`MARKERS`)."""
+    text = os.fspath(out)
+    if "\0" in text:
+        raise UserError("--out must not contain a NUL byte")
+    path = Path(text)
+    try:
+        if path.exists() and not path.is_dir():
+            raise UserError(f"--out {path}: exists and is not a folder")
+        entries = [e.name for e in os.scandir(path)] if path.is_dir() else []
+    except OSError as exc:
+        raise UserError(f"--out {text[:200]}: cannot use it: {exc.strerror or exc}") from None
+    if entries and not set(entries) & set(MARKERS):
+        raise UserError(f"--out {path}: a non-empty folder that is not a campaign folder (no "
+                        f"{ROWS} or campaign.json); choose a new or empty folder")
+    return path
 
 
 class Store:
@@ -316,7 +339,7 @@ class Store:
     """
 
     def __init__(self, out: str | os.PathLike, write: bool = True) -> None:
-        self.out = Path(out)
+        self.out = check_out(out)
         self.path = self.out / ROWS
         self.writable = bool(write)
         self._fd = self._lock = None

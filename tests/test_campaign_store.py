@@ -314,9 +314,14 @@ _ROW = st.fixed_dictionaries({
 def _corrupt(data: bytes, draw) -> bytes:
     """One generated fault applied to the bytes of a store."""
     kind = draw(st.sampled_from(["flip", "truncate", "duplicate", "garbage", "interleave",
-                                 "delete"]))
+                                 "delete", "crlf", "nul"]))
     if not data:
         return data
+    if kind == "crlf":  # the file went through a Windows editor
+        return data.replace(b"\n", b"\r\n")
+    if kind == "nul":  # a crash of the file system: a run of NUL bytes
+        i = draw(st.integers(0, len(data)))
+        return data[:i] + b"\0" * draw(st.integers(1, 16)) + data[i:]
     if kind == "flip":
         b = bytearray(data)
         for _ in range(draw(st.integers(1, 4))):
@@ -382,7 +387,7 @@ def test_generated_faults_lose_no_row_and_keep_no_bad_one(rows, data):
             assert {k: v for k, v in r.items() if k != CRC} == {
                 k: v for k, v in by_hash[r["hash"]].items() if k != CRC}
         # nothing is lost: each line is kept as it was or moved aside as it was
-        new = [x for x in (folder / ROWS).read_bytes().split(b"\n") if x]
+        new = [x.strip() for x in (folder / ROWS).read_bytes().split(b"\n") if x]
         rejected = {}
         if (folder / REJECTED).exists():
             for x in _lines(folder / REJECTED):

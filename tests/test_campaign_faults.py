@@ -372,3 +372,17 @@ def test_generated_campaign_values_run_or_are_one_line(tmp_path_factory, path, v
     if code == 2:
         assert len(lines) == 1 and lines[0].startswith(f"error: {f}: "), lines
     assert not (folder / "o" / "rows.jsonl").exists()  # --report-only writes no store
+
+
+def test_a_row_the_schema_refuses_is_an_error_row_not_a_crash(tmp_path, monkeypatch):
+    class Odd:
+        def run(self, tasks, on_row, on_start=None, stop=lambda: False):
+            for h, _, _ in tasks:
+                on_row(h, {"outcome": "completed", "rotor_isolated": "two", "wall_s": 1.0})
+            return True
+
+    monkeypatch.setattr(engine, "_executor", lambda *a: Odd())
+    code, out, err = _cli(TINY, "--out", tmp_path / "c", "--no-report", "--quiet")
+    assert code == 5 and "12/12 cases have a row" in out and "12 crashed" in out, err
+    rows = [json.loads(x) for x in (tmp_path / "c" / "rows.jsonl").read_text().splitlines()]
+    assert all("'rotor_isolated' is not an integer or null; got 'two'" in r["error"] for r in rows)

@@ -24,6 +24,7 @@ from ..errors import UserError
 from ..run_folder import is_disk_full
 from ..stops import StopGuard
 from .cases import BASELINE_MODES, Case, expand
+from .metrics import failed
 from .spec import Campaign
 from .store import REJECTED, STORE_VERSION, Store, StoreWriteError
 
@@ -139,7 +140,14 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | N
         n_run = [0]
 
         def on_row(h: str, row: dict) -> None:
-            store.append({**scenario_columns(by_hash[h]), **row})  # StoreWriteError stops
+            columns = scenario_columns(by_hash[h])
+            try:
+                store.append({**columns, **row})  # StoreWriteError stops the campaign
+            except ValueError as exc:  # a row the schema refuses: the case is an error row
+                store.append({**columns, **failed(f"{exc}; the case's columns were "
+                                                  f"{sorted(row)}"),
+                              "wall_s": row.get("wall_s") if isinstance(
+                                  row.get("wall_s"), int | float) else None})
             n_run[0] += 1
             if bar is not None:
                 bar.update(1)

@@ -36,6 +36,7 @@ import pandas as pd
 from ..atomic import finite_json, json_default
 from ..errors import UserError
 from ..run_folder import is_disk_full, lock_file
+from ..schema import shorten
 
 ROWS = "rows.jsonl"
 REJECTED = "rows.rejected.jsonl"
@@ -97,6 +98,10 @@ _CHECKS = {_NUMBER: _is_number, _INT: _is_int, _BOOL: lambda v: isinstance(v, bo
            _ALPHA: lambda v: _is_number(v) or v == "hold"}
 
 
+_KIND_TEXT = {_NUMBER: "a number", _INT: "an integer", _BOOL: "true or false",
+              _STR: "a string", _ALPHA: 'a number or "hold"'}
+
+
 def _scalar(v) -> bool:
     return v is None or isinstance(v, str | bool | int | float)
 
@@ -131,7 +136,7 @@ def row_problem(row) -> str | None:
         kind = COLUMNS.get(k)
         if kind is not None:
             if v is not None and not _CHECKS[kind](v):
-                return f"column {k!r} is not a {kind} or null"
+                return f"column {k!r} is not {_KIND_TEXT[kind]} or null; got {shorten(repr(v))}"
         elif not _scalar(v):
             return f"column {k!r} is not a single value"
         elif k not in ("hash", "index", "outcome", CRC) and not k.startswith("case.") \

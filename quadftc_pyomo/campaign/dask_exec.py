@@ -123,4 +123,8 @@ class DaskExecutor:
         finally:
             for fut in pending:
                 fut.cancel()
-            self.client.close()
+            self.close()
+
+    def close(self) -> None:
+        """Disconnect from the scheduler (the cluster itself stays up)."""
+        self.client.close()

@@ -128,7 +128,13 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, *, workers: int | N
         _warn_rejected(store)
         return _result(store, cases, 0, 0.0, None)
     executor = _executor(workers or os.cpu_count() or 1, scheduler, campaign.timeout_s)
-    store = Store(out)
+    try:
+        store = Store(out)
+    except BaseException:
+        close = getattr(executor, "close", None)  # a Dask client is connected already
+        if close is not None:
+            close()
+        raise
     t0 = time.perf_counter()
     try:
         _warn_rejected(store)

@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
@@ -84,16 +83,17 @@ def test_pool_and_dask_local_cluster_give_identical_rows(tmp_path):
 @pytest.mark.slow
 def test_ctrl_c_keeps_finished_rows_and_a_rerun_finishes_the_campaign(tmp_path):
     out = tmp_path / "c"
-    cmd = [sys.executable, "-m", "quadftc_pyomo", "campaign", str(TINY), "--out", str(out),
-           "--workers", "1", "--no-report"]
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+    args = ["campaign", str(TINY), "--out", str(out), "--workers", "1", "--no-report"]
+    cmd = [sys.executable, "-m", "quadftc_pyomo", *args]
+    p = subprocess.Popen([sys.executable, "-m", "tests.support.paused_run", "rows=1", *args],
+                         cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)  # fmt: skip
     rows = out / "rows.jsonl"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (rows.exists() and rows.read_text().count("\n")):
-        time.sleep(0.05)
+    while (line := p.stdout.readline()) and "paused after 1 rows" not in line:
+        pass  # the campaign's own lines before the pause
+    assert line, p.communicate()
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    _, err = p.communicate("\n", timeout=60)
     assert p.returncode == 130, err
     kept = [json.loads(x)["hash"] for x in rows.read_text().splitlines()]
     n = len(expand(load_campaign(TINY)))

@@ -5,6 +5,9 @@ prints ``paused at step N`` on stdout and waits for a line on stdin, so that the
 can act (send a signal, try a second run into the same folder) at a known point of
 the flight instead of after a sleep. A signal handler that raises (the run's own, while
 it flies) ends the wait.
+
+``python -m tests.support.paused_run rows=K ARGS`` pauses a campaign instead, after
+its K-th row is in the store (``paused after K rows``).
 """
 
 from __future__ import annotations
@@ -16,6 +19,21 @@ def main(argv: list[str]) -> int:
     from quadftc_pyomo import simulation
     from quadftc_pyomo.cli import main as cli_main
 
+    if argv[0].startswith("rows="):
+        from quadftc_pyomo.campaign.store import Store
+
+        rows, append = int(argv[0][5:]), Store.append
+        written = []
+
+        def paused_append(self, row):
+            append(self, row)
+            written.append(row)
+            if len(written) == rows:
+                print(f"paused after {rows} rows", flush=True)
+                sys.stdin.readline()
+
+        Store.append = paused_append
+        return cli_main(argv[1:])
     pause_at = int(argv[0])
     step = simulation.ClosedLoop.step
 

@@ -23,6 +23,7 @@ HOLD = "hold"
 HEALTHY_AXES = ("phi", "theta", "psi")  # (19): roll, pitch, yaw controlled
 FAULT_AXES = ("phi", "theta")  # (28): yaw uncontrolled under fault
 POSITION_AXES = ("x", "y", "z")
+MAX_PIECES = 1000  # [-] moves or waypoints of a trajectory: each is checked on its own scale
 MAX_DURATION = 600.0  # [s] longest run accepted: flights of minutes (docs/scenario.md, Bounds)
 
 # Sanity bounds inside each key's domain, each far beyond any use here (docs/scenario.md, Bounds)

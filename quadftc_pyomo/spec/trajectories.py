@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .kinds import POSITION_AXES, POSITION_BOUND, TIME_BOUND, TrajectoryKind
+from .kinds import MAX_PIECES, POSITION_AXES, POSITION_BOUND, TIME_BOUND, TrajectoryKind
 from .rules import increasing
 from .schema import Bound, Choice, Items, Key, Number, Section, Variant, Vector, key
 
@@ -58,12 +58,12 @@ TRAJECTORY_PARAMS: dict[str, dict[str, Key]] = {
     "hover": {"position": Key(_POINT, unit="m", required=True, doc="the position held")},
     "steps": {
         "start": Key(_POINT, unit="m", required=True, doc="position at t = 0, at rest"),
-        "moves": Key(Items(Section(StepMove), "moves"), value=(),
+        "moves": Key(Items(Section(StepMove), "moves", most=MAX_PIECES), value=(),
                      doc="septic smooth steps, summed per axis"),
     },
     "waypoints": {
         "points": Key(Items(Section(Waypoint), "waypoints", pair=increasing("waypoint"),
-                            least=2), required=True,
+                            least=2, most=MAX_PIECES), required=True,
                       doc="at least 2; at rest at the first and the last; septic legs (C3)"),
     },
     "circle": _periodic("radius", "radius; starts at centre + (radius, 0)", "lap"),

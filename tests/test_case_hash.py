@@ -67,8 +67,7 @@ def test_a_trajectory_param_at_its_default_is_left_out_and_a_required_one_kept()
 STORES = {folder.name: (folder, campaign) for folder, campaign in committed_stores()}
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "stuck_grid"
-                                  else n for n in STORES])  # stuck_grid: 756 cases, ~5 s
+@pytest.mark.parametrize("name", list(STORES))
 def test_the_committed_stores_hold_the_hashes_of_todays_cases(name):
     folder, campaign = STORES[name]
     hashes = {c.hash for c in expand(campaign)}

@@ -343,7 +343,8 @@ _PATHS = [("name",), ("base",), ("base", "duration"), ("set",), ("set", "rates.f
           ("axes", "alpha"), ("axes", "alpha", "step"), ("axes", "alpha", "stop"),
           ("axes", "variant"), ("axes", "variant", "b"), ("axes", "second_event"),
           ("axes", "seed"), ("axes", "controller.fault.horizon"), ("zip",), ("axes", "x..y")]
-_SCALAR = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20),
+_SCALAR = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20), st.integers(),
+                    st.integers(10**300, 10**400),
                     st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
                     st.sampled_from(["hold", "none", "paper", "a.b", "rotor", "x" * 300]))
 _VALUE = st.recursive(_SCALAR, lambda kids: st.lists(kids, max_size=3)
@@ -386,3 +387,40 @@ def test_a_row_the_schema_refuses_is_an_error_row_not_a_crash(tmp_path, monkeypa
     assert code == 5 and "12/12 cases have a row" in out and "12 crashed" in out, err
     rows = [json.loads(x) for x in (tmp_path / "c" / "rows.jsonl").read_text().splitlines()]
     assert all("'rotor_isolated' is not an integer or null; got 'two'" in r["error"] for r in rows)
+
+
+# ------------------------------------------------------------------ found by review
+_HUGE = "9" * 400
+_HUGE_VALUES = [
+    f"axes: {{rotor: {{start: {_HUGE}, stop: 4, step: 1}}}}\n",
+    f"axes: {{rotor: {{start: 1, stop: 4, step: {_HUGE}}}}}\n",
+    f"axes: {{rotor: [1], fault_time: [0.3]}}\nduration_after_fault: {_HUGE}\n",
+    f"axes: {{rotor: [1], fault_time: [0.3]}}\ntimeout_s: {_HUGE}\n",
+    f"axes: {{rotor: [1], fault_time: [{_HUGE}]}}\nduration_after_fault: 0.2\n",
+    f"axes: {{rotor: [1], fault_time: [0.3], second_event: [{{after: {_HUGE}}}]}}\n",
+    f"axes: {{rotor: [1], alpha: [-{_HUGE}], fault_time: [0.3]}}\n",
+]
+
+
+@pytest.mark.parametrize("text", _HUGE_VALUES, ids=range(len(_HUGE_VALUES)))
+def test_an_integer_beyond_a_double_is_one_line_and_exit_2(tmp_path, text):
+    f = tmp_path / "c.yaml"
+    f.write_text(BASE + text)
+    code, _, err = _cli(f, "--out", tmp_path / "o", "--report-only")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert "c.yaml" in err
+
+
+def test_a_duration_after_fault_without_a_fault_time_names_the_cause(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text(BASE + "axes: {rotor: [1], alpha: [0.5]}\nduration_after_fault: 0.2\n")
+    code, _, err = _cli(f, "--out", tmp_path / "o", "--report-only")
+    assert code == 2 and "duration_after_fault" in err and "fault_time" in err, err
+
+
+@pytest.mark.parametrize("address", ["tcp://[::1:8786", "tcp://[zz]:1", "tcp://h:99999",
+                                     "tcp://:1", "udp://h:1"])
+def test_a_malformed_scheduler_address_is_one_line_and_exit_2(tmp_path, address):
+    code, _, err = _cli(ROOT / "campaigns" / "tiny.yaml", "--out", tmp_path / "o",
+                        "--scheduler", address)
+    assert code == 2 and "--scheduler" in err and "Traceback" not in err, err

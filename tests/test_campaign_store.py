@@ -282,20 +282,41 @@ def _tmpfs(path: Path, options: str):
     return path
 
 
+class _FillsTheDisk(_Rows):
+    """Rows without simulating; after ``after`` rows the filesystem is filled to the last byte."""
+
+    def __init__(self, folder: Path, after: int):
+        super().__init__()
+        self.folder, self.after = folder, after
+
+    def run(self, tasks, on_row, on_start=None, stop=lambda: False):
+        for h, _, _ in tasks:
+            if len(self.seen) == self.after:
+                fd = os.open(self.folder / "ballast", os.O_WRONLY | os.O_CREAT | os.O_APPEND)
+                try:
+                    while os.write(fd, b"\0" * 512) > 0:
+                        pass
+                except OSError:  # ENOSPC: not one byte is left
+                    pass
+                finally:
+                    os.close(fd)
+            self.seen.append(h)
+            on_row(h, {"outcome": "completed", "loss_of_control": False, "wall_s": 0.0})
+        return True
+
+
 def test_a_real_full_filesystem_keeps_every_row_written(tmp_path, monkeypatch):
-    small = _tmpfs(tmp_path / "small", "size=64k")
+    small = _tmpfs(tmp_path / "small", "size=256k")
     try:
-        monkeypatch.setattr(engine, "_executor", lambda *a: _Rows())
-        (small / "ballast").write_bytes(b"\0" * (64 * 1024 - 12 * 1024))
+        fill = _FillsTheDisk(small, after=5)
+        monkeypatch.setattr(engine, "_executor", lambda *a: fill)
         code, _, err = _cli(TINY, "--out", small / "c", "--no-report", "--quiet")
-        assert code in (0, 6), err
-        kept = _lines(small / "c" / ROWS) if (small / "c" / ROWS).exists() else []
-        rows, rejected = scan(b"\n".join(kept))
-        assert not rejected  # no half line
-        if code == 6:
-            assert len(err.strip().splitlines()) == 1 and "disk full" in err
-        else:
-            assert len(rows) == 12
+        assert code == 6, err  # an append after the filling found the disk full
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "disk full" in lines[0] and ROWS in lines[0], err
+        rows, rejected = scan((small / "c" / ROWS).read_bytes())
+        # the rows' last page took some more rows; the one that did not fit is cut off whole
+        assert not rejected and 5 <= len(rows) == len(fill.seen) - 1 < 12
     finally:
         subprocess.run(["umount", str(small)], check=True)
 
@@ -415,3 +436,46 @@ def test_an_out_that_is_no_campaign_folder_is_refused_untouched(tmp_path, kind):
         code, _, err = _cli(TINY, "--out", out, "--no-report", "--quiet", *extra)
         assert code == 2 and len(err.strip().splitlines()) == 1 and "--out" in err, err
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+# ------------------------------------------------------------------ found by review
+def test_a_line_nested_too_deeply_is_moved_aside_not_a_traceback(tiny_rows):
+    with open(tiny_rows / ROWS, "ab") as fh:
+        fh.write(b"[" * 200_000 + b"\n" + b'{"hash": ' + b"[" * 200_000 + b"\n")
+    for extra in (("--report-only",), ()):
+        code, _, err = _cli(TINY, "--out", tiny_rows, "--no-report", "--quiet", *extra)
+        assert code == 0 and "Traceback" not in err, err
+        assert "nested too deeply" in err or not extra
+    assert len(_lines(tiny_rows / ROWS)) == 12
+    assert [json.loads(x)["line"] for x in _lines(tiny_rows / REJECTED)] == [13, 14]
+
+
+def test_a_checksummed_row_stripped_of_its_crc_and_changed_is_not_finished(tiny_rows):
+    def legacy(line: bytes) -> dict:  # as a row written before the checksum: every column
+        r = json.loads(line)
+        del r["crc32"]
+        for k in (*store_mod._LEGACY, *store_mod._LEGACY_RUN):
+            r.setdefault(k, None)
+        return r
+
+    lines = _lines(tiny_rows / ROWS)
+    changed = legacy(lines[11])
+    changed["rms_m"] = 123.0
+    data = b"\n".join([*lines[:11], json.dumps(changed).encode()]) + b"\n"
+    rows, rejected = scan(data)
+    assert len(rows) == 11 and [e["line"] for e in rejected] == [12]
+    assert "after rows that have one" in rejected[0]["reason"]
+    # a store written before the checksum, and one resumed since, are read whole
+    old = [json.dumps(legacy(x)).encode() for x in lines]
+    assert len(scan(b"\n".join(old) + b"\n")[0]) == 12
+    resumed = b"\n".join([*old[:6], *lines[6:]]) + b"\n"
+    assert len(scan(resumed)[0]) == 12 and not scan(resumed)[1]
+
+
+def test_a_fifo_for_the_rejected_lines_is_refused_not_waited_on(tiny_rows):
+    os.mkfifo(tiny_rows / REJECTED)
+    with open(tiny_rows / ROWS, "ab") as fh:
+        fh.write(b"garbage\n")
+    code, _, err = _cli(TINY, "--out", tiny_rows, "--no-report", "--quiet")
+    assert code == 2 and REJECTED in err and "not a regular file" in err, err
+    assert len(_lines(tiny_rows / ROWS)) == 13  # nothing changed

@@ -28,6 +28,16 @@ def test_names_are_unique_and_no_kill_rests_on_the_regression():
         assert not any(t.startswith(REGRESSION) for t in m.tests), m.name
 
 
+def test_the_killers_pass_unmutated_in_a_nested_session():
+    # the baseline of every kill below, in the same setting: a nested session here
+    from tests.support.killing import run_tests
+
+    tests = sorted({t for m in MUTANTS for t in m.tests})
+    code, rec = run_tests(tests, first_failure=False)
+    assert code == 0 and not rec.failed and not rec.errors, (rec.failed, rec.errors)
+    assert rec.passed > len(tests)
+
+
 @pytest.mark.parametrize("mutant", MUTANTS, ids=lambda m: m.name)
 def test_mutant_is_killed(mutant):
     res = kill(mutant)
@@ -99,3 +109,31 @@ def test_a_change_that_does_not_apply_once_is_refused(target, change):
         with planted(Mutant("t", target, change, ("none",))):
             pass
     assert _target(1.0, 2.0, 1.0) == 3.0
+
+
+def test_values_computed_under_a_mutant_do_not_outlive_it():
+    # a cached property derived from the target (M_inv from M) and the feasibility memo
+    # are dropped when the mutant leaves, and were dropped when it came
+    import numpy as np
+
+    from quadftc_pyomo.physics.params import QuadParams
+    from quadftc_pyomo.spec.scenario import load_scenario
+    from quadftc_pyomo.studies.feasibility import flyable_problem
+    from tests.conftest import ROOT
+
+    p = QuadParams()
+    sc = load_scenario(ROOT / "scenarios" / "nominal.yaml")
+    assert flyable_problem(sc) is None  # remembered before the mutant
+    m = Mutant("t", "quadftc_pyomo.physics.params:QuadParams.M",
+               Replace("[-b, b, -b, b]", "[b, -b, b, -b]"), ("none",))
+    with planted(m):
+        inside = p.M_inv.copy()
+    np.testing.assert_allclose(p.M_inv @ p.M, np.eye(4), atol=1e-9)
+    assert not np.allclose(inside, p.M_inv)
+    never = Mutant("t", "quadftc_pyomo.studies.feasibility:check_flyable",
+                   Replace("dem = demand(params, trajectory, t_grid, h, arrays=True)",
+                           "return 'refused by the mutant'", "params trajectory t_grid h"),
+                   ("none",))
+    with planted(never) as probe:
+        assert flyable_problem(sc) is not None and probe.count > 0  # not the memo's answer
+    assert flyable_problem(sc) is None  # nor is the mutant's answer kept

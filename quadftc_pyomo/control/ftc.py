@@ -48,19 +48,49 @@ def _show(v) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _vector(name: str, v, unit: str) -> np.ndarray:
-    """``v`` as a float array of shape (3,), or ValueError naming the field (not finiteness)."""
-    if isinstance(v, np.ndarray) and v.shape == (3,) and v.dtype == np.float64:
-        return v
+MAX_ABS = 1e9
+"""Largest magnitude of a measured entry or a time accepted: far beyond any flight (an hour
+of a 300 rad/s yaw spin is 1.1e6 rad) and far from overflowing the blocks' arithmetic."""
+
+
+def _real(what: str, v) -> float:
+    """``v`` as a float: a real number (a 0-d array too), not bool or complex, finite and
+    at most :data:`MAX_ABS` in magnitude; else ValueError naming ``what``."""
+    if isinstance(v, np.ndarray) and v.ndim == 0:
+        v = v[()]
+    bad = (isinstance(v, bool | np.bool_)
+           or not isinstance(v, int | float | np.integer | np.floating))
     try:
-        a = np.asarray(v, dtype=float)
+        f = math.nan if bad else float(v)
+    except OverflowError:  # an int beyond a double
+        f = math.inf
+    if not (math.isfinite(f) and abs(f) <= MAX_ABS):
+        raise ValueError(f"{what} must be a finite real number of magnitude at most "
+                         f"{MAX_ABS:g}; got {_show(v)}")
+    return f
+
+
+def _vector(name: str, v, unit: str, what: str = "measurement ") -> np.ndarray:
+    """``v`` as a float array of shape (3,) of finite reals of magnitude at most
+    :data:`MAX_ABS`, or ValueError naming the field."""
+    if isinstance(v, np.ndarray) and v.shape == (3,) and v.dtype == np.float64 \
+            and type(v) is np.ndarray and np.isfinite(v).all() and np.abs(v).max() <= MAX_ABS:
+        return v  # the package's own loop
+    head = f"{what}{name} must be 3 finite real numbers [{unit}]"
+    if isinstance(v, np.ma.MaskedArray):
+        raise ValueError(f"{head}, not a masked array; got {_show(v)}")
+    try:
+        a = np.asarray(v)
     except (TypeError, ValueError):
-        raise ValueError(f"measurement {name} must be 3 numbers [{unit}]; got {_show(v)}") \
-            from None
+        raise ValueError(f"{head}; got {_show(v)}") from None
     if a.shape != (3,):
-        what = "a scalar" if a.ndim == 0 else f"shape {a.shape}"
-        raise ValueError(f"measurement {name} must be 3 numbers [{unit}], shape (3,); got "
-                         f"{what}: {_show(v)}")
+        shape = "a scalar" if a.ndim == 0 else f"shape {a.shape}"
+        raise ValueError(f"{head}, shape (3,); got {shape}: {_show(v)}")
+    if a.dtype.kind not in "iuf":  # no bool, complex, text, bytes, dates or objects
+        raise ValueError(f"{head}; got {a.dtype} values: {_show(v)}")
+    a = a.astype(float)
+    if not (np.isfinite(a).all() and np.abs(a).max() <= MAX_ABS):
+        raise ValueError(f"{head} of magnitude at most {MAX_ABS:g}; got {_show(v)}")
     return a
 
 
@@ -78,20 +108,16 @@ def checked_measurement(meas) -> Measurement:
         if not hasattr(meas, name):
             raise ValueError(f"measurement has no field {name!r}: pass a "
                              f"quadftc_pyomo.Measurement(t, pos, vel, eta, omega)")
-    t = meas.t
-    if isinstance(t, bool) or not isinstance(t, int | float | np.integer | np.floating) \
-            or not math.isfinite(t):
-        raise ValueError(f"measurement t must be a finite number [s]; got {_show(t)}")
+    t = _real("measurement t", meas.t)
     fields = {n: _vector(n, getattr(meas, n), u) for n, u in MEASURED}
     w_fdi = getattr(meas, "omega_fdi", None)
     if w_fdi is not None:
         fields["omega_fdi"] = _vector("omega_fdi", w_fdi, "rad/s")
-    if not all(np.isfinite(v).all() for v in fields.values()):
-        name = next(n for n, v in fields.items() if not np.isfinite(v).all())
-        raise ValueError(f"measurement {name} must be finite; got {_show(fields[name])}")
-    if isinstance(meas, Measurement) and all(getattr(meas, n) is v for n, v in fields.items()):
+    same_t = type(meas.t) is float and meas.t == t
+    if isinstance(meas, Measurement) and same_t \
+            and all(getattr(meas, n) is v for n, v in fields.items()):
         return meas  # the package's own loop: nothing to convert
-    return Measurement(float(t), fields["pos"], fields["vel"], fields["eta"], fields["omega"],
+    return Measurement(t, fields["pos"], fields["vel"], fields["eta"], fields["omega"],
                        fields.get("omega_fdi"))
 
 
@@ -224,9 +250,7 @@ class FaultTolerantController:
         rotor: RotorModel = INSTANT,
     ) -> None:
         if omega0 is not None:
-            omega0 = _vector("omega0", omega0, "rad/s")
-            if not np.isfinite(omega0).all():
-                raise ValueError(f"omega0 must be finite; got {_show(omega0)}")
+            omega0 = _vector("omega0", omega0, "rad/s", what="")
         self.params = params
         self.oracle = bool(oracle)
         self.schedule = Schedule.from_rates(rates)
@@ -288,15 +312,16 @@ class FaultTolerantController:
         """Oracle baseline only: ``rotor`` is stuck at ``stuck_speed`` [rpm] from ``t`` [s]."""
         if not self.oracle:
             raise RuntimeError("inform_fault() is for the oracle baseline (oracle=True)")
-        if isinstance(rotor, bool) or rotor not in (1, 2, 3, 4):
-            raise ValueError(f"inform_fault rotor must be 1, 2, 3 or 4; got {_show(rotor)}")
-        for name, v in (("t", t), ("stuck_speed", stuck_speed)):
-            if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating) \
-                    or not math.isfinite(v):
-                raise ValueError(f"inform_fault {name} must be a finite number; got {_show(v)}")
-        if stuck_speed < 0.0:
-            raise ValueError(f"inform_fault stuck_speed must be >= 0 rpm; got {stuck_speed!r}")
-        self.modes.inform(t, rotor, float(stuck_speed) ** 2)
+        if isinstance(rotor, bool | np.bool_) or not isinstance(rotor, int | np.integer) \
+                or rotor not in (1, 2, 3, 4):
+            raise ValueError(f"inform_fault rotor must be the integer 1, 2, 3 or 4; got "
+                             f"{_show(rotor)}")
+        t = _real("inform_fault t", t)
+        speed = _real("inform_fault stuck_speed", stuck_speed)
+        if not 0.0 <= speed <= self.params.Omega_max:
+            raise ValueError(f"inform_fault stuck_speed must be in [0, Omega_max = "
+                             f"{self.params.Omega_max:g}] rpm; got {stuck_speed!r}")
+        self.modes.inform(t, int(rotor), speed**2)
 
     def reads_due(self) -> dict[str, bool]:
         """Blocks that read the measurement at the next :meth:`step`.

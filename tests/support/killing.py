@@ -26,7 +26,9 @@ class _Recorder:
     errors: list[str] = field(default_factory=list)
 
     def pytest_runtest_logreport(self, report):
-        if report.failed and report.when == "call":
+        if hasattr(report, "wasxfail"):  # an xfail that passed, strict: not a kill
+            self.errors.append(f"{report.nodeid} (xpass)")
+        elif report.failed and report.when == "call":
             self.failed.append(report.nodeid)
         elif report.failed:
             self.errors.append(f"{report.nodeid} ({report.when})")
@@ -70,12 +72,14 @@ def run_tests(tests, *, first_failure: bool = True) -> tuple[int, _Recorder]:
             "--rootdir", str(ROOT)]  # fmt: skip
     if first_failure:
         args.append("-x")
-    cwd = os.getcwd()
-    os.chdir(ROOT)
+    cwd, no_skip = os.getcwd(), os.environ.pop("QUADFTC_NO_SKIP", None)
+    os.chdir(ROOT)  # a skip inside is a skip, not a failure (a kill must be a failure)
     try:
         code = pytest.main([*args, *tests], plugins=[rec])
     finally:
         os.chdir(cwd)
+        if no_skip is not None:
+            os.environ["QUADFTC_NO_SKIP"] = no_skip
     return int(code), rec
 
 

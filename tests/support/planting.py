@@ -254,28 +254,42 @@ class Probe:
         self.count += 1
 
 
-def _cached_values(owner: type, attr: str):
-    """A callable that drops ``attr`` cached by a ``cached_property`` on every instance."""
+MEMOS = (("quadftc_pyomo.control.nmpc.cache", ("_cache", "_owner")),
+         ("quadftc_pyomo.studies.feasibility", ("_checked",)))
+"""Module-level memos of the package (module, names): emptied around every mutant."""
 
-    def drop():
+
+def _clear_process_caches() -> None:
+    """Drop everything the process keeps that code before the swap may have computed.
+
+    The package's module-level memos (:data:`MEMOS`), every ``functools`` cache of its
+    modules, and every ``cached_property`` value on instances of its classes (a cached
+    ``QuadParams.M_inv`` was computed from ``M``). Run before planting and after
+    unplanting, so neither the mutant nor the tests after it see the other's values.
+    """
+    for modname, names in MEMOS:
+        mod = sys.modules.get(modname)
+        for name in names if mod is not None else ():
+            getattr(mod, name).clear()
+    classes = []
+    for mod in list(sys.modules.values()):
+        if not getattr(mod, "__name__", "").startswith("quadftc_pyomo"):
+            continue
+        for value in list(vars(mod).values()):
+            if callable(getattr(value, "cache_clear", None)):
+                value.cache_clear()
+            if isinstance(value, type) and value.__module__ == mod.__name__:
+                props = [k for k, a in vars(value).items()
+                         if isinstance(a, functools.cached_property)]
+                if props:
+                    classes.append((value, props))
+    if classes:
         gc.collect()
-        for obj in gc.get_referrers(owner):
-            d = getattr(obj, "__dict__", None) if isinstance(obj, owner) else None
-            if isinstance(d, dict):
-                d.pop(attr, None)
-
-    return drop
-
-
-def _clear_process_caches(cached=None) -> None:
-    """Drop what the process keeps that was computed by the code before the swap."""
-    if cached is not None:
-        cached()
-    for name in ("quadftc_pyomo.control.nmpc.cache",):
-        mod = sys.modules.get(name)
-        if mod is not None:
-            mod._cache.clear()
-            mod._owner.clear()
+    for cls, props in classes:
+        for obj in gc.get_referrers(cls):
+            d = getattr(obj, "__dict__", None) if isinstance(obj, cls) else None
+            for k in props if isinstance(d, dict) else ():
+                d.pop(k, None)
 
 
 @contextlib.contextmanager
@@ -286,9 +300,8 @@ def planted(mutant: Mutant) -> Iterator[Probe]:
     (``__code__``), so every reference to it, wherever it was imported, stored in a
     registry or bound as a method, runs the mutant.
     """
-    owner, attr, raw = resolve(mutant.target)
+    _, _, raw = resolve(mutant.target)
     fn = _function_of(raw)
-    cached = _cached_values(owner, attr) if isinstance(raw, functools.cached_property) else None
     new = _compile(fn, mutated_source(fn, mutant.change), mutant.name)
     g = fn.__globals__
     if PROBE in g:
@@ -297,10 +310,10 @@ def planted(mutant: Mutant) -> Iterator[Probe]:
     probe = Probe()
     g[PROBE] = probe
     fn.__code__ = new.__code__
-    _clear_process_caches(cached)
+    _clear_process_caches()
     try:
         yield probe
     finally:
         fn.__code__ = original
         g.pop(PROBE, None)
-        _clear_process_caches(cached)
+        _clear_process_caches()

@@ -154,7 +154,13 @@ def _axis_of(key: str, point: list) -> str:
 
 
 def _add(t: Any, dt: float) -> Any:
-    return round(t + dt, 9) if isinstance(t, int | float) and not isinstance(t, bool) else t
+    """``t + dt`` for a number that a double holds; anything else is left for the schema."""
+    if isinstance(t, bool) or not isinstance(t, int | float):
+        return t
+    try:
+        return round(t + dt, 9)
+    except OverflowError:  # an integer beyond a double: the scenario check names it
+        return t
 
 
 # ------------------------------------------------------------------ the product
@@ -185,20 +191,26 @@ def _resolve(campaign: Campaign, c: Fail, index: int, point: list) -> Case:
     d = copy.deepcopy(campaign.base)
     d["name"] = campaign.name
     axis = "set"  # for a KeyError: where the bad key came from
+    no_fault_time = False
     try:
         for k, v in campaign.overrides.items():
             set_key(d, k, v)
         for axis, value, _ in point:
             apply_axis(d, axis, value)
         if campaign.duration_after_fault is not None and d.get("faults"):
-            last = d["faults"][-1].get("t")
+            last = d["faults"][-1].get("t") if isinstance(d["faults"][-1], dict) else None
+            no_fault_time = last is None
             d["duration"] = _add(last, campaign.duration_after_fault)
-        resolved = scenario_to_dict(scenario_from_dict(d, source=campaign.source))
+        if not no_fault_time:
+            resolved = scenario_to_dict(scenario_from_dict(d, source=campaign.source))
     except KeyError as exc:
         c.fail(f"axes.{axis}" if axis != "set" else "set", f"{case.describe()}: {exc.args[0]}")
     except ScenarioError as exc:
         where = _axis_of(exc.key, [("set", campaign.overrides, None), *point])
         c.fail(where, f"{case.describe()}: scenario key {exc.key}: {exc.problem}")
+    if no_fault_time:  # the duration counts from it: name that cause, not the duration
+        c.fail("duration_after_fault", f"{case.describe()}: counts from the last fault's "
+               "time, and the case has none: give a fault_time axis or faults[].t in the base")
     return Case(index, key, resolved, case_hash(resolved))
 
 

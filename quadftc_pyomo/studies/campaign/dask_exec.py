@@ -37,11 +37,11 @@ def scheduler_address(address: str) -> tuple[str, int]:
            f"{text!r}")
     if not text or len(text) > 300 or any(c.isspace() for c in text):
         raise UserError(bad)
-    parts = urlsplit(text if "://" in text else f"tcp://{text}")
-    try:
+    try:  # urlsplit itself refuses some addresses ("tcp://[::1:8786": not IPv6)
+        parts = urlsplit(text if "://" in text else f"tcp://{text}")
         port = parts.port
     except ValueError:
-        port = None
+        raise UserError(bad) from None
     if parts.scheme not in ("tcp", "tls") or not parts.hostname or port is None:
         raise UserError(bad)
     return parts.hostname, port

@@ -194,7 +194,7 @@ def _warn_rejected(store: Store) -> None:
     first = "; ".join(f"line {e['line']}: {e['reason']}" for e in bad[:3])
     more = f"; and {len(bad) - 3} more" if len(bad) > 3 else ""
     where = (f"moved to {store.out / REJECTED}; their cases are redone" if store.writable else
-             "left in place (--report-only writes nothing; a run moves them aside)")
+             "left in place (--report-only never writes the store; a run moves them aside)")
     print(f"warning: {store.path}: {len(bad)} line(s) that are not rows ({first}{more}), "
           f"{where}", file=sys.stderr)
 

@@ -80,8 +80,18 @@ class Fail(Checker):
 
 
 # ------------------------------------------------------------------ values
+def finite_number(v: Any) -> bool:
+    """True for an int or float that is a finite double (an int too large for one is not)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
+
+
 def _number(c: Fail, key: str, v: Any, lo: float | None = None) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+    if not finite_number(v):
         c.fail(key, f"must be a finite number; got {show(v)}")
     if lo is not None and v <= lo:
         c.fail(key, f"must be > {lo:g}; got {v!r}")

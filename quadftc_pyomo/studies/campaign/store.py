@@ -211,7 +211,7 @@ def _salvage(line: bytes) -> list[tuple[bytes, dict]]:
         try:
             value, end = _DECODER.raw_decode(text, pos)
             raw = text[pos:end].encode("utf-8")  # strict: no byte that is not UTF-8
-        except (ValueError, UnicodeEncodeError):
+        except (ValueError, UnicodeEncodeError, RecursionError):
             end = pos + 1
         else:
             if row_problem(value) is None:
@@ -230,11 +230,16 @@ def scan(data: bytes) -> tuple[list[tuple[bytes, dict]], list[dict]]:
     rejected : list of dict
         ``{"line": n, "reason": ..., "text": ...}`` per line that is not exactly one row
         (``base64`` instead of ``text`` for bytes that are not UTF-8), n from 1.
+
+    A row without ``crc32`` (written before the checksum existed) counts only before the
+    first row that has one: every row written since carries it, so a later row without
+    it has been changed on disk.
     """
     rows, rejected = [], []
     lines = data.split(b"\n")
     if lines and lines[-1] == b"":
         lines.pop()  # the file ends with a newline
+    checksummed = False  # a row with crc32 seen: rows without one may only come before it
     for n, line in enumerate(lines, start=1):
         try:
             value = _parse(line.decode("utf-8"))
@@ -243,12 +248,20 @@ def scan(data: bytes) -> tuple[list[tuple[bytes, dict]], list[dict]]:
             problem = f"not UTF-8 ({exc.reason} at byte {exc.start})"
         except ValueError as exc:
             problem = "blank line" if not line.strip() else f"not JSON ({exc})"
+        except RecursionError:
+            problem = "not JSON (nested too deeply)"
+        if problem is None and CRC not in value and checksummed:
+            problem = f"no {CRC}, after rows that have one (a row written since has its {CRC})"
         if problem is None:
+            checksummed = checksummed or CRC in value
             rows.append((line.strip(), value))
             continue
         found = _salvage(line) if line.strip() else []
+        if checksummed:  # rows found inside a bad line follow the same rule
+            found = [(raw, r) for raw, r in found if CRC in r]
         rows.extend(found)
         if found:
+            checksummed = checksummed or any(CRC in r for _, r in found)
             problem = f"{problem}; kept the {len(found)} whole row(s) found inside it"
         rejected.append(_rejected_entry(n, line, problem[:300]))
     return rows, rejected
@@ -386,8 +399,19 @@ class Store:
         stamp = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         text = "".join(json.dumps({**e, "file": ROWS, "moved_at": stamp}) + "\n"
                        for e in self.rejected)
+        rejected = self.out / REJECTED
         try:
-            fd = os.open(self.out / REJECTED, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            st = os.lstat(rejected)
+        except FileNotFoundError:
+            st = None
+        except OSError as exc:
+            raise UserError(f"{rejected}: cannot use it: {exc.strerror or exc}") from None
+        if st is not None and not stat.S_ISREG(st.st_mode):  # a FIFO would block the campaign
+            raise UserError(f"{rejected}: is not a regular file; move it away or choose "
+                            "another --out")
+        try:
+            fd = os.open(rejected, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW
+                         | getattr(os, "O_NONBLOCK", 0), 0o644)  # fmt: skip
             try:
                 _write_all(fd, text.encode())
                 os.fsync(fd)

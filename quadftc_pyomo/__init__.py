@@ -21,6 +21,19 @@ _EXPORTS = {
 __all__ = ["__version__", *_EXPORTS]
 
 
+def _public(module) -> dict[str, object]:
+    """The public names of ``module`` (its ``__all__``, else what it defines, not what it
+    imports), each mapped to ``module``: what a deprecated path forwards."""
+    import types
+
+    names = getattr(module, "__all__", None)
+    if names is None:
+        names = [n for n, v in vars(module).items() if not n.startswith("_")
+                 and not isinstance(v, types.ModuleType)
+                 and getattr(v, "__module__", module.__name__) == module.__name__]
+    return {n: module for n in names}
+
+
 def _moved(old: str, new: dict[str, object]):
     """``__getattr__`` of a deprecated module path ``old``: each name of ``new`` (name ->
     the module now holding it) is returned with a DeprecationWarning naming the new path.

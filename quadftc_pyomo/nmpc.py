@@ -4,5 +4,7 @@ with a warning); ``SolveTiming`` is in :mod:`quadftc_pyomo.control.nmpc.solvers`
 from . import _moved
 from .control.nmpc import controller, solvers
 
-__getattr__ = _moved(__name__, {"AttitudeCommand": controller, "AttitudeController": controller,
-                                "SolveTiming": solvers})
+_names = {"AttitudeCommand": controller, "AttitudeController": controller,
+          "SolveTiming": solvers}
+__all__ = sorted(_names)
+__getattr__ = _moved(__name__, _names)

@@ -1,6 +1,8 @@
 """Deprecated path: :mod:`quadftc_pyomo.spec.scenario` (kept for one release, with a warning)."""
 
-from . import _moved
+from . import _moved, _public
 from .spec import scenario as _new
 
-__getattr__ = _moved(__name__, {n: _new for n in dir(_new) if not n.startswith("__")})
+_names = _public(_new)
+__all__ = sorted(_names)
+__getattr__ = _moved(__name__, _names)

@@ -72,8 +72,9 @@ def test_the_committed_stores_hold_the_hashes_of_todays_cases(name):
     folder, campaign = STORES[name]
     hashes = {c.hash for c in expand(campaign)}
     rows = [json.loads(x) for x in (folder / "rows.jsonl").read_text().splitlines()]
-    stored = {r["hash"] for r in rows}
-    assert stored == hashes, f"{folder}: run python -m quadftc_pyomo.studies.campaign.rehash"
+    stored = [r["hash"] for r in rows]
+    assert set(stored) == hashes, f"{folder}: run python -m quadftc_pyomo.studies.campaign.rehash"
+    assert len(stored) == len(set(stored)) == len(hashes)  # one row per case, no duplicate
 
 
 def test_rehash_matches_rows_by_their_labels_and_keeps_the_rest(tmp_path):
@@ -84,7 +85,46 @@ def test_rehash_matches_rows_by_their_labels_and_keeps_the_rest(tmp_path):
             {"hash": "old2", "index": 1, "case.rotor": 2, "rms_m": 0.2},
             {"hash": "old3", "index": 2, "case.rotor": 3, "rms_m": 0.3}]
     (tmp_path / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
-    assert rehash_store(tmp_path, cases) == (2, 1)
+    assert rehash_store(tmp_path, cases) == (2, 1, 0)
     out = [json.loads(x) for x in (tmp_path / "rows.jsonl").read_text().splitlines()]
     assert [r["hash"] for r in out] == ["a" * 16, "b" * 16, "old3"]
     assert [r["rms_m"] for r in out] == [0.1, 0.2, 0.3]
+
+
+def test_rehash_keeps_the_last_row_of_a_case_moves_the_others_and_renews_checksums(tmp_path):
+    from quadftc_pyomo.studies.campaign.cases import Case
+    from quadftc_pyomo.studies.campaign.store import encode_row, scan
+
+    cases = [Case(0, {"rotor": 1}, {}, "a" * 16), Case(1, {"rotor": 2}, {}, "b" * 16)]
+    old = {"index": 0, "outcome": "completed", "case.rotor": 1}
+    lines = [encode_row({**old, "hash": "1" * 16, "rms_m": 0.1}),  # an older generation
+             encode_row({**old, "hash": "2" * 16, "rms_m": 0.11}),
+             encode_row({**old, "hash": "3" * 16, "index": 1, "case.rotor": 2, "rms_m": 0.2})]
+    (tmp_path / "rows.jsonl").write_bytes(b"".join(lines))
+    assert rehash_store(tmp_path, cases) == (3, 0, 1)
+    rows, rejected = scan((tmp_path / "rows.jsonl").read_bytes())
+    assert not rejected and [r["hash"] for _, r in rows] == ["a" * 16, "b" * 16]
+    assert [r["rms_m"] for _, r in rows] == [0.11, 0.2]  # the last of the case, checksum valid
+    (moved,) = [json.loads(x) for x in (tmp_path / "rows.rejected.jsonl").read_text().splitlines()]
+    assert moved["line"] == 1 and json.loads(moved["text"])["rms_m"] == 0.1
+
+
+def test_a_field_added_to_list_items_with_its_default_keeps_every_hash(monkeypatch):
+    # as if FaultEvent gained a field `kind` with the default "stuck": an old row's
+    # fault entries lack it, today's resolved entries carry it
+    from quadftc_pyomo.studies.campaign import canonical as canon
+
+    real = canon._item_defaults
+
+    def with_kind():
+        out = real()
+        out[("faults",)] = {**out[("faults",)], "kind": "stuck"}
+        return out
+
+    monkeypatch.setattr(canon, "_item_defaults", with_kind)
+    old = _resolved()
+    new = copy.deepcopy(old)
+    new["faults"][0]["kind"] = "stuck"
+    assert case_hash(new) == case_hash(old)
+    new["faults"][0]["kind"] = "other"
+    assert case_hash(new) != case_hash(old)

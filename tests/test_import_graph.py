@@ -60,3 +60,25 @@ def test_a_relative_import_above_the_top_package_is_an_error(tmp_path):
     root = _tree(tmp_path, {"__init__.py": "", "a.py": "from ... import x\n"})
     with pytest.raises(ImportError):
         import_graph(root)
+
+
+@pytest.mark.parametrize("call", [
+    'importlib.import_module("pkg.a")', 'importlib.import_module(".a", __name__)',
+    '__import__("pkg.a")', 'import_module("pkg.a")'])
+def test_a_cycle_through_an_import_by_a_constant_name_is_found(tmp_path, call):
+    root = _tree(tmp_path, {
+        "__init__.py": "",
+        "a.py": "from .b import x\n",
+        "b.py": f"import importlib\nfrom importlib import import_module\nx = 1\n\n"
+                f"def f():\n    return {call}\n",
+    })
+    cycle = find_cycle(import_graph(root))
+    assert cycle is not None and set(cycle) >= {"pkg.a", "pkg.b"}
+
+
+def test_only_the_documented_modules_import_by_a_name_built_at_run_time():
+    from quadftc_pyomo.docgen.imports import dynamic_imports
+
+    # the package's lazy exports (the six public names; tests/test_deprecated_paths.py
+    # resolves each) and the block map of the docs, which imports what its table names
+    assert dynamic_imports(PKG) == {"quadftc_pyomo", "quadftc_pyomo.docgen.blocks"}

@@ -38,9 +38,10 @@ def test_no_tracker_numbers_in_help_docs_results_messages_or_tests():
     found = []
     for p in _texts():
         rel = p.relative_to(ROOT).as_posix()
-        for k, line in enumerate(p.read_text(encoding="utf-8", errors="replace").splitlines()):
-            if TRACKER.search(line):
-                found.append(f"{rel}:{k + 1}: {line.strip()[:80]}")
+        text = p.read_text(encoding="utf-8", errors="replace")
+        for m in TRACKER.finditer(text):  # \s+ also spans a line break
+            k = text.count("\n", 0, m.start())
+            found.append(f"{rel}:{k + 1}: {' '.join(m.group(0).split())}")
     assert not found, "\n".join(found)
 
 
@@ -48,5 +49,13 @@ def test_the_tracker_pattern_finds_what_it_should():
     word = "issue"  # spelled apart, so that this file does not match itself
     assert TRACKER.search(f"Target ({word} 12): a run") and TRACKER.search(f"{word}s 9 and 10")
     assert TRACKER.search(f"{word.title()} #3")
+    assert TRACKER.search(f"the target of {word}\n12; next")  # split across lines
     assert not TRACKER.search(f"a known {word} with the solver")
     assert not TRACKER.search(f"t{word} 3")
+
+
+def test_the_package_holds_only_python_files():
+    files = [p for p in (ROOT / "quadftc_pyomo").rglob("*")
+             if p.is_file() and "__pycache__" not in p.parts]
+    others = [str(p.relative_to(ROOT)) for p in files if p.suffix != ".py"]
+    assert files and not others, others[:5]

@@ -43,24 +43,64 @@ def _targets(node: ast.AST, base: list[str]) -> list[tuple[str, list[str]]]:
     return [(mod, [a.name for a in node.names])]
 
 
+_IMPORT_CALLS = ("import_module", "__import__")
+
+
+def _call_targets(node: ast.AST, base: list[str]) -> list[tuple[str, list[str]]] | None:
+    """(module, []) of ``importlib.import_module("m")`` / ``__import__("m")`` with a constant
+    name (a relative one taken from this module's package); None for a name built at run
+    time; [] when ``node`` is no such call."""
+    if not isinstance(node, ast.Call):
+        return []
+    f = node.func
+    fname = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", None)
+    if fname not in _IMPORT_CALLS or not node.args:
+        return []
+    arg = node.args[0]
+    if not (isinstance(arg, ast.Constant) and isinstance(arg.value, str)):
+        return None
+    text = arg.value
+    level = len(text) - len(text.lstrip("."))
+    fake = ast.ImportFrom(module=text[level:] or None, names=[], level=level)
+    return [(m, []) for m, _ in _targets(fake, base)] if level else [(text, [])]
+
+
+def dynamic_imports(pkg_dir: Path) -> set[str]:
+    """Modules that import a module whose name is built at run time (not in the graph)."""
+    out = set()
+    for name, (path, is_pkg) in package_modules(pkg_dir).items():
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        base = name.split(".") if is_pkg else name.split(".")[:-1]
+        if any(_call_targets(n, base) is None for n in ast.walk(tree)):
+            out.add(name)
+    return out
+
+
 def module_imports(name: str, path: Path, is_pkg: bool, known) -> set[str]:
-    """The modules of ``known`` that module ``name`` imports, at any depth."""
+    """The modules of ``known`` that module ``name`` imports, at any depth: import
+    statements and ``import_module``/``__import__`` calls with a constant name. A name
+    built at run time is not an edge: :func:`dynamic_imports` lists where that happens
+    (the top package's lazy exports, which every module below it would otherwise close
+    into a cycle through its parent, and the docs' block map)."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     base = name.split(".") if is_pkg else name.split(".")[:-1]
     own = set(_ancestors(name))
     deps: set[str] = set()
+    found = []
     for node in ast.walk(tree):
-        if not isinstance(node, ast.Import | ast.ImportFrom):
-            continue
-        for mod, names in _targets(node, base):
-            hits = [f"{mod}.{n}" for n in names if f"{mod}.{n}" in known]
-            if len(hits) < len(names) or not names:
-                hits.append(mod)  # an attribute of mod, or a plain import
-            for hit in hits:
-                while hit and hit not in known:  # import a.b.attr -> a.b
-                    hit = hit.rpartition(".")[0]
-                if hit:
-                    deps.update([hit, *(a for a in _ancestors(hit) if a not in own)])
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            found += _targets(node, base)
+        else:
+            found += _call_targets(node, base) or []
+    for mod, names in found:
+        hits = [f"{mod}.{n}" for n in names if f"{mod}.{n}" in known]
+        if len(hits) < len(names) or not names:
+            hits.append(mod)  # an attribute of mod, or a plain import
+        for hit in hits:
+            while hit and hit not in known:  # import a.b.attr -> a.b
+                hit = hit.rpartition(".")[0]
+            if hit:
+                deps.update([hit, *(a for a in _ancestors(hit) if a not in own)])
     deps.discard(name)
     return deps
 

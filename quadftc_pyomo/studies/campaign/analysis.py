@@ -21,7 +21,6 @@ unrecoverable but it kept control. Each gets a cause from its row
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import json
 from functools import lru_cache
 
@@ -31,11 +30,10 @@ CLASSES = ("harmless", "recoverable", "unrecoverable")
 
 
 def feasibility():
-    """The module :mod:`quadftc_pyomo.studies.feasibility`, or None while it does not exist."""
-    try:
-        return importlib.import_module("quadftc_pyomo.studies.feasibility")
-    except ImportError:
-        return None
+    """The module :mod:`quadftc_pyomo.studies.feasibility` (imported when first needed)."""
+    from .. import feasibility as module
+
+    return module
 
 
 @lru_cache(maxsize=64)
@@ -61,11 +59,10 @@ def _base_key(scenario: dict) -> str:
 def classify(rows: pd.DataFrame, scenarios: dict[str, dict]) -> pd.DataFrame | None:
     """Columns ``alpha_lo``, ``alpha_hi``, ``harmless``, ``fault_class`` per row (by hash).
 
-    ``scenarios`` maps a case hash to its resolved scenario. Returns None while
-    :mod:`quadftc_pyomo.studies.feasibility` does not exist.
+    ``scenarios`` maps a case hash to its resolved scenario. None for no rows.
     """
     feas = feasibility()
-    if feas is None or not len(rows):
+    if not len(rows):
         return None
     out = []
     ranges: dict = {}

@@ -8,8 +8,10 @@ hashes as before. Defaults are those of a scenario of the same duration and
 trajectory kind (a kind's required ``params`` are kept, its other params are
 compared with their defaults; the duration and the kind are always kept);
 ``name``, ``description`` and
-``schema_version`` do not change a run and are left out. Lists (faults,
-moves, waypoints) are compared whole.
+``schema_version`` do not change a run and are left out. The items of a
+list (fault events, step moves, waypoints) keep their order and number; in
+each, a field equal to its declared default is left out, so a field added to
+an item with a default keeps every hash too.
 """
 
 from __future__ import annotations
@@ -40,6 +42,43 @@ def _defaults(duration: float, kind: str, required: str) -> dict:
          "trajectory": {"kind": kind, "params": params}}, source="<defaults>"))
 
 
+def _item_defaults() -> dict[tuple[str, ...], dict]:
+    """Declared defaults of the fields of each list's items, by the list's path."""
+    from dataclasses import MISSING, fields
+
+    from ...spec.config import FaultEvent
+    from ...spec.trajectories import StepMove, Waypoint
+
+    def of(cls) -> dict:
+        out = {}
+        for f in fields(cls):
+            if f.default is not MISSING:
+                out[f.name] = f.default
+            elif f.default_factory is not MISSING:
+                out[f.name] = f.default_factory()
+        return json.loads(_plain(out))
+
+    return {("faults",): of(FaultEvent), ("trajectory", "params", "moves"): of(StepMove),
+            ("trajectory", "params", "points"): of(Waypoint)}
+
+
+def _prune_items(body: dict) -> dict:
+    """``body`` with each list item's fields at their declared default left out."""
+    body = copy.deepcopy(body)
+    for path, defaults in _item_defaults().items():
+        parent = body
+        for k in path[:-1]:
+            parent = parent.get(k) if isinstance(parent, dict) else None
+        items = parent.get(path[-1]) if isinstance(parent, dict) else None
+        if not defaults or not isinstance(items, list):
+            continue
+        parent[path[-1]] = [
+            {k: v for k, v in item.items() if not (k in defaults and _plain(v) ==
+                                                   _plain(defaults[k]))}
+            if isinstance(item, dict) else item for item in items]
+    return body
+
+
 def _prune(value: Any, default: Any) -> Any:
     """``value`` without what equals ``default``, recursively in mappings; ``_SAME`` if all."""
     if isinstance(value, dict) and isinstance(default, dict):
@@ -66,7 +105,7 @@ def canonical(resolved: dict) -> dict:
     dparams = default["trajectory"].get("params")
     if dparams is not None:  # a kind's required params are kept, the others compared
         default["trajectory"]["params"] = {k: v for k, v in dparams.items() if k not in required}
-    body = {k: v for k, v in resolved.items() if k not in IGNORED}
+    body = _prune_items({k: v for k, v in resolved.items() if k not in IGNORED})
     out = _prune(body, {k: v for k, v in default.items() if k not in IGNORED})
     out = {} if out is _SAME else out
     out["duration"] = resolved["duration"]  # what the defaults were taken for: always kept

@@ -283,12 +283,15 @@ def _clear_process_caches() -> None:
                          if isinstance(a, functools.cached_property)]
                 if props:
                     classes.append((value, props))
-    if classes:
-        gc.collect()
-    for cls, props in classes:
-        for obj in gc.get_referrers(cls):
-            d = getattr(obj, "__dict__", None) if isinstance(obj, cls) else None
-            for k in props if isinstance(d, dict) else ():
+    if not classes:
+        return
+    types_ = tuple(cls for cls, _ in classes)
+    for obj in gc.get_referrers(*types_):  # live instances refer to their class
+        d = getattr(obj, "__dict__", None) if isinstance(obj, types_) else None
+        if not isinstance(d, dict):
+            continue
+        for cls, props in classes:
+            for k in props if isinstance(obj, cls) else ():
                 d.pop(k, None)
 
 

@@ -86,6 +86,19 @@ def run_cli(*args) -> CliResult:
     return CliResult(int(code), out.getvalue(), err.getvalue())
 
 
+@contextlib.contextmanager
+def tmpfs(path: Path, options: str):
+    """A tmpfs mounted at ``path`` for the block (root only; the test is skipped otherwise)."""
+    path.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs",
+                                           str(path)], capture_output=True).returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs ({options}) here")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", str(path)], check=True)
+
+
 @pytest.fixture
 def cli():
     """:func:`run_cli`."""

@@ -1,8 +1,6 @@
 """Every case has a row or the campaign says why: signals to workers, dead and orphaned
 workers, exit codes, bounds before work, one-line messages for bad campaign values."""
 
-import contextlib
-import io
 import json
 import os
 import select
@@ -22,6 +20,7 @@ from quadftc_pyomo.loop.outcome import Outcome
 from quadftc_pyomo.studies.campaign import command, engine, pool, spec, worker
 from quadftc_pyomo.studies.campaign.cases import expand
 from quadftc_pyomo.studies.campaign.spec import MAX_CASES, campaign_from_dict, load_campaign
+from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "campaigns" / "tiny.yaml"
@@ -29,10 +28,8 @@ BASE = "name: x\nbase: {name: x, duration: 1.0, trajectory: {kind: paper}}\n"
 
 
 def _cli(*args) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["campaign", *map(str, args)])
-    return code, out.getvalue(), err.getvalue()
+    res = run_cli("campaign", *args)
+    return res.returncode, res.stdout, res.stderr
 
 
 class _Rows:

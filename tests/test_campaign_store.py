@@ -2,12 +2,9 @@
 rows valid only by the row schema, --report-only writes nothing (no simulation here)."""
 
 import base64
-import contextlib
 import errno
-import io
 import json
 import os
-import subprocess
 import tempfile
 from pathlib import Path
 
@@ -15,7 +12,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from quadftc_pyomo.cli import main
 from quadftc_pyomo.errors import UserError
 from quadftc_pyomo.studies.campaign import engine
 from quadftc_pyomo.studies.campaign import store as store_mod
@@ -31,6 +27,7 @@ from quadftc_pyomo.studies.campaign.store import (
     row_problem,
     scan,
 )
+from tests.conftest import run_cli, tmpfs
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "campaigns" / "tiny.yaml"
@@ -59,10 +56,8 @@ class _Rows:
 
 
 def _cli(*args) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["campaign", *map(str, args)])
-    return code, out.getvalue(), err.getvalue()
+    res = run_cli("campaign", *args)
+    return res.returncode, res.stdout, res.stderr
 
 
 @pytest.fixture
@@ -274,14 +269,6 @@ def test_a_store_that_is_not_a_regular_file_or_too_big_is_one_line(tmp_path, kin
         read_rows(out)
 
 
-def _tmpfs(path: Path, options: str):
-    path.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs",
-                                           str(path)], capture_output=True).returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs ({options}) here")
-    return path
-
-
 class _FillsTheDisk(_Rows):
     """Rows without simulating; after ``after`` rows the filesystem is filled to the last byte."""
 
@@ -306,8 +293,7 @@ class _FillsTheDisk(_Rows):
 
 
 def test_a_real_full_filesystem_keeps_every_row_written(tmp_path, monkeypatch):
-    small = _tmpfs(tmp_path / "small", "size=256k")
-    try:
+    with tmpfs(tmp_path / "small", "size=256k") as small:
         fill = _FillsTheDisk(small, after=5)
         monkeypatch.setattr(engine, "_executor", lambda *a: fill)
         code, _, err = _cli(TINY, "--out", small / "c", "--no-report", "--quiet")
@@ -317,8 +303,6 @@ def test_a_real_full_filesystem_keeps_every_row_written(tmp_path, monkeypatch):
         rows, rejected = scan((small / "c" / ROWS).read_bytes())
         # the rows' last page took some more rows; the one that did not fit is cut off whole
         assert not rejected and 5 <= len(rows) == len(fill.seen) - 1 < 12
-    finally:
-        subprocess.run(["umount", str(small)], check=True)
 
 
 # ------------------------------------------------------------------ generated faults

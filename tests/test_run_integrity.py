@@ -6,7 +6,6 @@ process at a chosen step, run the command line in this process, or check the sam
 rules through :func:`quadftc_pyomo.runner.run`.
 """
 
-import contextlib
 import errno
 import fcntl
 import json
@@ -33,7 +32,7 @@ from quadftc_pyomo.loop.simulation import simulate
 from quadftc_pyomo.outputs.run_folder import OutputError
 from quadftc_pyomo.runner import WriteError, run
 from quadftc_pyomo.spec.scenario import dump_scenario, load_scenario
-from tests.conftest import run_cli
+from tests.conftest import run_cli, tmpfs
 
 ROOT = Path(__file__).resolve().parent.parent
 NOMINAL = ROOT / "scenarios" / "nominal.yaml"
@@ -212,21 +211,8 @@ def test_unusable_out_is_refused_before_simulating(tmp_path, monkeypatch, case):
     assert not list(tmp_path.glob(".*staging*"))
 
 
-@contextlib.contextmanager
-def _tmpfs(path: Path, options: str):
-    """A tmpfs mounted at ``path`` for the block (root only; the test is skipped otherwise)."""
-    path.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs",
-                                           str(path)], capture_output=True).returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs ({options}) here")
-    try:
-        yield path
-    finally:
-        subprocess.run(["umount", str(path)], check=True)
-
-
 def test_read_only_filesystem_is_refused(tmp_path):
-    with _tmpfs(tmp_path / "ro", "ro,size=64k") as ro:
+    with tmpfs(tmp_path / "ro", "ro,size=64k") as ro:
         with pytest.raises(OutputError, match="Read-only file system"):
             run(load_scenario(NOMINAL), ro / "out", duration=0.05)
 
@@ -285,7 +271,7 @@ def test_full_small_disk_keeps_the_data_and_warns_for_the_figures(tmp_path, monk
 
 
 def test_real_full_filesystem_gives_one_line_and_keeps_what_was_written(tmp_path):
-    with _tmpfs(tmp_path / "small", "size=3200k") as small:
+    with tmpfs(tmp_path / "small", "size=3200k") as small:
         (small / "ballast").write_bytes(b"\0" * 200_000)  # leave less than the figures need
         proc = run_cli("run", NOMINAL, "--out", small / "out", "--duration", "0.5", "--quiet")
         assert "Traceback" not in proc.stderr

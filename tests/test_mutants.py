@@ -12,6 +12,8 @@ module and has a renamed parameter (docs/testing.md).
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from tests.support.curated_mutants import MUTANTS
@@ -137,3 +139,17 @@ def test_values_computed_under_a_mutant_do_not_outlive_it():
     with planted(never) as probe:
         assert flyable_problem(sc) is not None and probe.count > 0  # not the memo's answer
     assert flyable_problem(sc) is None  # nor is the mutant's answer kept
+
+
+def test_a_strict_xpass_or_a_skip_is_never_a_kill(tmp_path, monkeypatch):
+    from tests.support.killing import run_tests
+
+    f = tmp_path / "test_nested_cases.py"
+    f.write_text("import pytest\n\n@pytest.mark.xfail(strict=True)\ndef test_xpass():\n    pass\n"
+                 "\n\ndef test_skip():\n    pytest.skip('x')\n"
+                 "\n\ndef test_skips_stay_skips():  # the switch of tests/conftest.py is off\n"
+                 "    import os\n    assert os.environ.get('QUADFTC_NO_SKIP') is None\n")
+    monkeypatch.setenv("QUADFTC_NO_SKIP", "1")  # as in CI, where a skip counts as failed
+    code, rec = run_tests([str(f)], first_failure=False)
+    assert not rec.failed and any("xpass" in e for e in rec.errors), (rec.failed, rec.errors)
+    assert rec.passed == 1 and os.environ["QUADFTC_NO_SKIP"] == "1"  # and restored after

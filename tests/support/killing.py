@@ -26,7 +26,8 @@ class _Recorder:
     errors: list[str] = field(default_factory=list)
 
     def pytest_runtest_logreport(self, report):
-        if hasattr(report, "wasxfail"):  # an xfail that passed, strict: not a kill
+        # an xfail test that passed: strict, it is reported failed (with no wasxfail)
+        if hasattr(report, "wasxfail") or (report.failed and "xfail" in report.keywords):
             self.errors.append(f"{report.nodeid} (xpass)")
         elif report.failed and report.when == "call":
             self.failed.append(report.nodeid)

@@ -4,7 +4,7 @@ Time budget (docs/testing.md): the fast tier (``make test``) runs in about 2 min
 on 2 cores. A test that needs a flight takes it from :func:`flights`, which flies each
 distinct resolved scenario once per session; a test that needs a new long flight
 belongs to the slow tier. The command line is run in this process through
-:func:`cli`; a real interpreter is started only where the contract is about the
+:func:`run_cli`; a real interpreter is started only where the contract is about the
 process itself (a signal from outside, the ``python -m`` entry point).
 
 ``--fresh-flights`` (set by ``make mutants``) flies every request anew: mutmut maps a
@@ -97,21 +97,6 @@ def tmpfs(path: Path, options: str):
         yield path
     finally:
         subprocess.run(["umount", str(path)], check=True)
-
-
-@pytest.fixture
-def cli():
-    """:func:`run_cli`."""
-    return run_cli
-
-
-def python_m(*args, timeout: float = 300, **kwargs) -> subprocess.CompletedProcess:
-    """A real interpreter: ``python -m quadftc_pyomo ARGS`` (keep these few: ~2 s each)."""
-    import sys
-
-    return subprocess.run([sys.executable, "-m", "quadftc_pyomo", *map(os.fspath, args)],
-                          cwd=kwargs.pop("cwd", ROOT), capture_output=True, text=True,
-                          timeout=timeout, **kwargs)  # fmt: skip
 
 
 @pytest.hookimpl(hookwrapper=True)

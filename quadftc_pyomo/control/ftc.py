@@ -73,8 +73,9 @@ def _real(what: str, v) -> float:
 def _vector(name: str, v, unit: str, what: str = "measurement ") -> np.ndarray:
     """``v`` as a float array of shape (3,) of finite reals of magnitude at most
     :data:`MAX_ABS`, or ValueError naming the field."""
+    # one comparison for finiteness and size: NaN compares false, inf exceeds MAX_ABS
     if isinstance(v, np.ndarray) and v.shape == (3,) and v.dtype == np.float64 \
-            and type(v) is np.ndarray and np.isfinite(v).all() and np.abs(v).max() <= MAX_ABS:
+            and type(v) is np.ndarray and np.abs(v).max() <= MAX_ABS:
         return v  # the package's own loop
     head = f"{what}{name} must be 3 finite real numbers [{unit}]"
     if isinstance(v, np.ma.MaskedArray):
@@ -89,7 +90,7 @@ def _vector(name: str, v, unit: str, what: str = "measurement ") -> np.ndarray:
     if a.dtype.kind not in "iuf":  # no bool, complex, text, bytes, dates or objects
         raise ValueError(f"{head}; got {a.dtype} values: {_show(v)}")
     a = a.astype(float)
-    if not (np.isfinite(a).all() and np.abs(a).max() <= MAX_ABS):
+    if not np.abs(a).max() <= MAX_ABS:  # NaN compares false, inf exceeds it
         raise ValueError(f"{head} of magnitude at most {MAX_ABS:g}; got {_show(v)}")
     return a
 

@@ -5,9 +5,10 @@ A curated mutant names its target by import path (``"quadftc_pyomo.control.fdi:i
 
 - :class:`Replace` swaps the one expression or statement of the target's body that
   equals ``old`` (compared as syntax trees, so layout and comments do not matter)
-  for ``new``. A parameter of the target is written ``ARG[i]``, ``i`` its position in
-  the signature (``self`` is position 0 of a method), so that renaming a parameter
-  leaves the mutant valid (``self`` too: it stands for position 0).
+  for ``new``. The target's parameters are named as ``Replace.args`` lists them and
+  stand for their positions in the signature (``self`` is position 0 of a method;
+  ``ARG[i]`` may be written for position ``i`` too), so that renaming a parameter
+  leaves the mutant valid.
 - :class:`SwapArgs` swaps two parameters of the signature by position.
 
 :func:`planted` compiles the changed function in the target's own module namespace

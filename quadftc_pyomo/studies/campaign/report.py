@@ -28,8 +28,8 @@ import numpy as np
 import pandas as pd
 
 from ...atomic import atomic_savefig, atomic_write_text
-from ...loop.settle import BEYOND, KEPT, LOST, UNSETTLED, verdict
-from .analysis import CLASSES, classify, disagreements
+from ...loop.settle import BEYOND, KEPT, LOST, UNSETTLED
+from .analysis import CLASSES, classify, disagreements, row_verdict
 from .cases import expand
 from .spec import BASELINES
 
@@ -178,19 +178,8 @@ def plant_title(plant: str) -> str:
 
 
 def verdicts(rows: pd.DataFrame) -> pd.Series:
-    """The verdict of each row: its ``verdict`` column, or (rows of a store before version 3)
-    the one its loss of control, range and settle columns give."""
-    def one(r) -> str | None:
-        v = r.get("verdict")
-        if isinstance(v, str):
-            return v
-        lost = r.get("loss_of_control")
-        lost = None if lost is None or pd.isna(lost) else bool(lost)
-        beyond = r.get("beyond_range")
-        settled = r.get("settled")
-        return verdict(lost, bool(beyond) if isinstance(beyond, bool) else False,
-                       settled if isinstance(settled, bool) else None)
-    return pd.Series([one(r) for _, r in rows.iterrows()], index=rows.index, dtype=object)
+    """The verdict of each row (:func:`.analysis.row_verdict`)."""
+    return pd.Series([row_verdict(r) for _, r in rows.iterrows()], index=rows.index, dtype=object)
 
 
 def headline(rows: pd.DataFrame) -> pd.DataFrame:
@@ -359,7 +348,7 @@ def _timing(run, out: Path) -> list[str]:
     return lines
 
 
-def _analysis(rows: pd.DataFrame, loop: tuple) -> list[str]:
+def _analysis_one(rows: pd.DataFrame, loop: tuple) -> list[str]:
     counts = rows[rows["baseline"] == "paper"]["fault_class"].value_counts()
     lines = ["Classes of the `paper` cases: " + ", ".join(
         f"{c} {int(counts.get(c, 0))}" for c in CLASSES) + ".", ""]
@@ -370,11 +359,66 @@ def _analysis(rows: pd.DataFrame, loop: tuple) -> list[str]:
     dis = disagreements(rows, *loop)
     rec = dis[dis["fault_class"] == "recoverable"]
     lines += ["", f"**Recoverable (and not harmless) cases where the paper's FTC fails to "
-                  f"isolate the right rotor or loses control: {len(rec)}**; unknown cause: "
-                  f"{sum(str(c).endswith('unknown') for c in dis.get('cause', []))}.", ""]
+                  f"isolate the right rotor or does not keep control: {len(rec)}**; unknown "
+                  f"cause: {sum(str(c).endswith('unknown') for c in dis.get('cause', []))}.", ""]
     if len(dis):
         cols = ["hash", "rotor", "alpha", "t_fault", "fault_class", "cause"]
         lines.append(_table(dis[cols]))
+    return lines
+
+
+def _analysis(rows: pd.DataFrame, loop: tuple) -> list[str]:
+    """Classes and disagreements, per plant (one block per plant when there are several)."""
+    names = list(dict.fromkeys(sorted(plants(rows), key=lambda p: p != PAPER_PLANT)))
+    if len(names) <= 1:
+        return _analysis_one(rows, loop)
+    lines: list[str] = []
+    for p in names:
+        lines += [f"### Plant {plant_title(p)}", "", *_analysis_one(rows[plants(rows) == p], loop),
+                  ""]
+    return lines
+
+
+VARIED = ("variant", "trajectory")
+"""Named axes whose values the report compares (``case.<axis>`` columns of the rows)."""
+
+MATCH = ("rotor", "alpha", "t_fault", "baseline", "case.plant", "case.variant",
+         "case.trajectory", "case.seed", "case.second_event")
+"""Columns that name a case apart from the compared axis (those present are matched on)."""
+
+
+def per_value(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
+    """Verdict counts per value of the named axis ``axis``, and the cases whose verdict
+    differs from the first value's on the same case otherwise (None without the axis)."""
+    col = f"case.{axis}"
+    if col not in rows or rows[col].isna().all():
+        return None
+    df = rows.assign(_verdict=verdicts(rows))
+    values = list(dict.fromkeys(df.sort_values("index")[col].dropna()))
+    keys = [c for c in MATCH if c in df and c != col]
+    ref = df[df[col] == values[0]].set_index(keys)["_verdict"]
+    out = []
+    for v in values:
+        sub = df[df[col] == v]
+        line = {axis: v, "cases": len(sub)}
+        for verdict_name in (LOST, BEYOND, UNSETTLED, KEPT):
+            line[verdict_name] = int((sub["_verdict"] == verdict_name).sum())
+        mine = sub.set_index(keys)["_verdict"]
+        both = mine.index.intersection(ref.index)
+        line[f"verdict differs from {values[0]}"] = int((mine.loc[both] != ref.loc[both]).sum())
+        line["matched"] = len(both)
+        out.append(line)
+    return pd.DataFrame(out)
+
+
+def _per_value_lines(rows: pd.DataFrame) -> list[str]:
+    lines: list[str] = []
+    for axis in VARIED:
+        table = per_value(rows, axis)
+        if table is not None:
+            lines += [f"## Verdicts per {axis}", "", f"Each case is matched with the case of "
+                      f"the first {axis} ({table[axis].iloc[0]}) that differs from it in the "
+                      f"{axis} only.", "", _table(table), ""]
     return lines
 
 
@@ -386,6 +430,7 @@ def render(campaign, run, rows: pd.DataFrame, analysed: bool, loop: tuple, figs,
              "the definition of loss of control: docs/campaign.md.", ""]
     if len(rows) and "t_fault" in rows:
         parts += ["## Headline verdicts", "", *_headline_lines(rows), ""]
+        parts += _per_value_lines(rows)
     parts += ["## Outcomes per baseline", "", _table(_outcomes(rows)), "",
               "## Time", "", *_timing(run, Path(out)), "", "## Simulation against analysis", ""]
     if analysed:

@@ -1,0 +1,103 @@
+"""The analysis's fault classes with the gyro's range, and the report's per-variant table.
+
+``beyond range`` (studies/campaign/analysis.py) is a class of its own between recoverable
+and unrecoverable: the stuck value is inside the flyable band, but the equilibrium yaw
+rate of the torque balance (S1) lies beyond the gyro's range. The checks here fail if the
+class ignored the range, the drag, or the balance's sign.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from quadftc_pyomo.loop.settle import BEYOND, KEPT, LOST
+from quadftc_pyomo.physics.params import QuadParams
+from quadftc_pyomo.spec.presets import GYRO_RANGE
+from quadftc_pyomo.studies.campaign import analysis as an
+from quadftc_pyomo.studies.campaign.report import per_value
+from quadftc_pyomo.studies.spin import drag_vehicle, equilibrium
+
+
+def test_the_range_check_follows_the_equilibrium_yaw_rate():
+    drag = drag_vehicle(gyro=True)
+    # rotor 1 at 0: r* ~ 365 rad/s, ten times the BMI088's 34.9 rad/s
+    assert an.spin_beyond_range(drag, 1, 0.0, GYRO_RANGE)
+    # r* changes sign between alpha 0.65 and 0.7 (docs/rotor_drag.md): inside the range there
+    assert abs(equilibrium(drag, 1, 0.68).r_star) < GYRO_RANGE
+    assert not an.spin_beyond_range(drag, 1, 0.68, GYRO_RANGE)
+    # a range wider than r* admits it; an exact gyro has no range to leave
+    assert not an.spin_beyond_range(drag, 1, 0.0, 1.0e4)
+    assert not an.spin_beyond_range(drag, 1, 0.0, "none")
+    assert not an.spin_beyond_range(drag, 1, 0.0, math.inf)
+    # no drag: nothing bounds the spin, so any finite range is left behind
+    assert an.spin_beyond_range(QuadParams(), 1, 0.68, GYRO_RANGE)
+
+
+@pytest.fixture(scope="module")
+def realistic_cases():
+    from quadftc_pyomo.studies.campaign.cases import expand
+    from quadftc_pyomo.studies.campaign.spec import load_campaign
+    from tests.conftest import ROOT
+
+    cases = expand(load_campaign(ROOT / "campaigns/drag_sensitivity.yaml"))
+    return [c for c in cases if c.key["variant"] == "base" and c.key["rotor"] == 1
+            and c.key["fault_time"] == 2.5 and c.key["alpha"] in (0.0, 0.7)]
+
+
+def _rows(cases) -> pd.DataFrame:
+    return pd.DataFrame([{"hash": c.hash, "rotor": c.key["rotor"], "alpha_true": c.key["alpha"],
+                          "t_fault": c.key["fault_time"]} for c in cases])
+
+
+def test_classify_puts_a_fast_spin_beyond_range_only_where_the_gyro_has_one(realistic_cases):
+    scen = {c.hash: c.scenario for c in realistic_cases}
+    got = an.classify(_rows(realistic_cases), scen).set_index("hash")["fault_class"]
+    by_alpha = {c.key["alpha"]: got[c.hash] for c in realistic_cases}
+    assert by_alpha == {0.0: "beyond range", 0.7: "recoverable"}
+    exact = {h: {**s, "noise": {**s["noise"], "gyro_range": "none"}} for h, s in scen.items()}
+    got = an.classify(_rows(realistic_cases), exact)["fault_class"]
+    assert set(got) == {"recoverable"}  # the same band; no range to leave
+
+
+def _row(**kw) -> dict:
+    base = {"hash": "h", "baseline": "paper", "rotor": 1, "alpha": 0.3, "alpha_true": 0.3,
+            "t_fault": 1.1, "fault_class": "recoverable", "outcome": "ok", "detected": True,
+            "rotor_isolated": 1, "loss_of_control": False, "verdict": KEPT, "t_end_s": 4.0,
+            "max_yaw_rate_rad_s": 50.0, "yaw_rate_settled_rad_s": 48.0, "delay_s": 0.01,
+            "alpha_error": 0.001, "solver_failures": 0, "t_loss_s": None, "max_m": 0.1,
+            "max_tilt_deg": 10.0, "alpha_lo": 0.0, "alpha_hi": 0.9}
+    return {**base, **kw}
+
+
+def test_disagreements_count_verdicts_not_only_loss_of_control():
+    rows = pd.DataFrame([
+        _row(hash="kept"),                                            # agrees
+        _row(hash="clipped", verdict=BEYOND),                         # recoverable, not kept
+        _row(hash="spun_but_kept", fault_class="beyond range"),       # analysis says beyond
+        _row(hash="beyond_and_beyond", fault_class="beyond range", verdict=BEYOND),  # agrees
+        _row(hash="lost", verdict=LOST, loss_of_control=True, t_loss_s=2.0),
+    ])
+    dis = an.disagreements(rows, beta=0.01).set_index("hash")
+    assert set(dis.index) == {"clipped", "spun_but_kept", "lost"}
+    assert dis.loc["clipped", "cause"].startswith("beyond the sensor's range")
+    assert dis.loc["spun_but_kept", "cause"].startswith("kept control although")
+
+
+def test_per_value_counts_verdicts_and_changes_against_the_first_value():
+    rows = []
+    for i, (variant, verdicts) in enumerate((("base", (KEPT, LOST, BEYOND)),
+                                             ("k_d_x2", (KEPT, KEPT, BEYOND)),
+                                             ("k_d_x0.5", (LOST, LOST, LOST)))):
+        for alpha, v in zip((0.0, 0.5, 1.0), verdicts, strict=True):
+            rows.append({"index": 3 * i + int(2 * alpha), "case.variant": variant,
+                         "rotor": 1, "alpha": alpha, "t_fault": 1.1, "baseline": "paper",
+                         "verdict": v})
+    table = per_value(pd.DataFrame(rows), "variant").set_index("variant")
+    assert list(table.index) == ["base", "k_d_x2", "k_d_x0.5"]
+    assert table["verdict differs from base"].tolist() == [0, 1, 2]
+    assert table.loc["k_d_x0.5", LOST] == 3 and table.loc["base", KEPT] == 1
+    assert per_value(pd.DataFrame(rows).drop(columns="case.variant"), "variant") is None
+

@@ -20,7 +20,7 @@ help:
 	@echo "make loop-outside - loop time outside the NMPC per plant step: now vs 3b7d46b and vs QUADFTC_JIT=0 (results/loop_outside.md, ~2 min)"
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
 	@echo "make real-motors - rotor-lag study (results/real_motors.md, ~3 min on 2 cores)"
-	@echo "make campaign   - fault campaigns stuck_grid.yaml and stuck_grid_plants.yaml (results/campaigns/)"
+	@echo "make campaign   - fault campaigns stuck_grid, stuck_grid_plants (both plants), drag_sensitivity, and the checks (results/campaigns/)"
 	@echo "make sweeps     - where the claims hold: family and open choices, FDI ROC (results/sweeps/, results/fdi_roc.*; ~20 min)"
 	@echo "make mutants    - mutation testing, writes results/mutation.md (84 min from scratch; not for CI)"
 
@@ -83,6 +83,8 @@ campaign: $(STAMP)
 		--compare-workers 40
 	$(PY) -m quadftc_pyomo campaign campaigns/stuck_grid_plants.yaml \
 		--out results/campaigns/stuck_grid_plants
+	$(PY) -m quadftc_pyomo campaign campaigns/drag_sensitivity.yaml \
+		--out results/campaigns/drag_sensitivity
 	$(PY) -m quadftc_pyomo.studies.campaign.checks campaigns/stuck_grid_plants.yaml \
 		--out results/campaigns/stuck_grid_plants > results/campaigns/stuck_grid_plants/checks.txt; \
 		s=$$?; cat results/campaigns/stuck_grid_plants/checks.txt; exit $$s

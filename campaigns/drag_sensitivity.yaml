@@ -1,13 +1,14 @@
 # The realistic plant's verdicts against each drag coefficient over x0.5 to x2
 # (issue 22; docs/rotor_drag.md "Sensitivity"): the paper's FTC on the realistic preset,
 # each coefficient of physics/rotor_drag.py halved and doubled in turn, the others at
-# their values (k_d, k_z after Förster 2015; J_r an estimate). Rotors 1 and 2 (3 and 4
-# mirror them: the same spin direction as 1 and 2 respectively, the arms swapped);
-# alpha on a 0.1 grid; the three fault times; each case run until its verdict settles.
-# 2 rotors x 11 stuck values x 3 fault times x 7 variants = 462 cases.
+# their values (k_d, k_z after Förster 2015; J_r an estimate). Rotor 1; alpha on a 0.2
+# grid plus 0.7 (where r* changes sign: the one stuck value whose spin stays within the
+# gyro's range); the fault during the manoeuvre and at rest; each case run until its
+# verdict settles. 1 rotor x 7 stuck values x 2 fault times x 7 variants = 98 cases
+# (kept small for time: the cases of stuck_grid_plants take 4-5 s each on 2 cores).
 name: drag_sensitivity
 description: >-
-  Rotors 1 and 2 stuck at alpha = 0.0..1.0 (step 0.1) at 1.1 s, 2.5 s or 3.6 s of the paper
+  Rotor 1 stuck at alpha = 0, 0.2, 0.4, 0.6, 0.7, 0.8, 1 at 1.1 s or 3.6 s of the paper
   trajectory, the paper's FTC on the realistic preset, with each of k_d, k_z and J_r
   halved and doubled in turn (variant `base`: the preset's values); each case runs until its
   verdict settles (at most 8 s after the fault). The report's "Verdicts per variant" table
@@ -21,9 +22,9 @@ duration_after_fault: 1.5
 settle: {tol: 0.02, over_s: 1.0, max_after_fault_s: 8.0}
 timeout_s: 900
 axes:
-  rotor: [1, 2]
-  alpha: {start: 0.0, stop: 1.0, step: 0.1}
-  fault_time: [1.1, 2.5, 3.6]
+  rotor: [1]
+  alpha: [0.0, 0.2, 0.4, 0.6, 0.7, 0.8, 1.0]
+  fault_time: [1.1, 3.6]
   baseline: [paper]
   variant:
     base: {}

@@ -44,7 +44,7 @@ def realistic_cases():
 
     cases = expand(load_campaign(ROOT / "campaigns/drag_sensitivity.yaml"))
     return [c for c in cases if c.key["variant"] == "base" and c.key["rotor"] == 1
-            and c.key["fault_time"] == 2.5 and c.key["alpha"] in (0.0, 0.7)]
+            and c.key["fault_time"] == 3.6 and c.key["alpha"] in (0.0, 0.7)]
 
 
 def _rows(cases) -> pd.DataFrame:
@@ -101,3 +101,31 @@ def test_per_value_counts_verdicts_and_changes_against_the_first_value():
     assert table.loc["k_d_x0.5", LOST] == 3 and table.loc["base", KEPT] == 1
     assert per_value(pd.DataFrame(rows).drop(columns="case.variant"), "variant") is None
 
+
+
+def test_the_feasibility_demand_with_drag_is_a_fixed_point_of_its_speeds():
+    """The terms are evaluated at the squared speeds the demand itself asks for (21)."""
+    import numpy as np
+
+    from quadftc_pyomo.control.trajectory import make_trajectory
+    from quadftc_pyomo.physics.dynamics import NUMPY, Context, added_wrench
+    from quadftc_pyomo.spec.scenario import scenario_from_dict
+    from quadftc_pyomo.studies import feasibility as F
+
+    traj = make_trajectory(scenario_from_dict({"name": "d", "duration": 5.0,
+                                               "trajectory": {"kind": "paper"}}).trajectory, 5.0)
+    drag = drag_vehicle(gyro=True)
+    t = np.linspace(0.8, 2.0, 7)  # the manoeuvre: the reference moves
+    dem = F.demand(drag, traj, t)
+    rigid = F.demand(QuadParams(), traj, t)
+    assert np.abs(dem.u[:, 0] - rigid.u[:, 0]).max() > 1e-5  # [N]: the drag changes T
+    sq = np.clip(dem.u @ drag.M_inv.T, 0.0, drag.Omega_max_sq)
+    refs = [traj(float(tk)) for tk in t]
+    w = F._body_rates(dem.eta, *[(F.demand(drag, traj, t + s).eta - F.demand(drag, traj, t - s).eta)
+                                 / (2 * s) for s in (F.DIFF_STEP,)], np.zeros_like(dem.eta))[0]
+    ctx = Context(eta=tuple(dem.eta.T), omega=tuple(w.T),
+                  vel=tuple(np.array([r.vel for r in refs]).T), sq_speeds=tuple(sq.T))
+    force, _ = added_wrench(NUMPY, drag, ctx, drag.terms)
+    need = np.array([[r.acc[0], r.acc[1], r.acc[2] + drag.g] for r in refs]) * drag.m
+    T = np.linalg.norm(need - np.column_stack(force), axis=1)
+    np.testing.assert_allclose(dem.u[:, 0], T, rtol=1e-8)  # converged to its own speeds

@@ -179,12 +179,26 @@ class WindForce(dy.Term):
         return tuple(-self.k * v for v in ctx.vel)
 
 
-def test_a_velocity_force_is_modelled_by_the_plant_and_the_position_inversion_only():
+def test_a_velocity_force_is_modelled_by_the_plant_the_position_inversion_and_feasibility():
     consumers = all_consumers()
     yes = {n for n, c in consumers.items() if c.models(WindForce)}
-    assert yes == {"plant", "position inversion"}
+    assert yes == {"plant", "position inversion", "feasibility"}
     assert "needs vel" in consumers["healthy NMPC"].why_not(WindForce)
-    assert "force:" in consumers["feasibility"].why_not(WindForce)
+    # the feasibility demand's thrust is ||m (acc + g e_z) - F|| with F at the reference velocity
+    from quadftc_pyomo.control.trajectory import make_trajectory
+    from quadftc_pyomo.spec.scenario import scenario_from_dict
+    from quadftc_pyomo.studies import feasibility as F
+
+    traj = make_trajectory(scenario_from_dict({"name": "w", "duration": 5.0,
+                                               "trajectory": {"kind": "paper"}}).trajectory, 5.0)
+    t = np.array([1.0, 1.5])
+    ref = [traj(float(tk)) for tk in t]
+    need = np.array([[r.acc[0], r.acc[1], r.acc[2] + P.g] for r in ref]) * P.m
+    drag = np.array([[-0.01 * v for v in r.vel] for r in ref])
+    assert np.abs(drag).max() > 1e-3  # the reference moves there
+    got = F.demand(QuadParams(terms=(WindForce(),)), traj, t).u
+    np.testing.assert_allclose(got[:, 0], np.linalg.norm(need - drag, axis=1), rtol=1e-12)
+    np.testing.assert_array_equal(got[:, 1:], F.demand(P, traj, t).u[:, 1:])  # no torque
     windy = QuadParams(terms=(WindForce(),))
     ref = Trajectory([0.0, 0.0, 1.0], [], 5.0, "hover")(0.3)
     x = make_state(pos=[0.0, 0.0, 1.0], vel=[1.0, 0.0, 0.0])

@@ -47,12 +47,21 @@ EDGE = 1e-5  # [-] of a piece's time scale: where its ends are sampled, inside a
 EDGE_MIN = 1e-7  # [s] closest sample to an end (rounding of the differences beyond)
 
 FEASIBILITY = declare(
-    "feasibility", "(1b), (3b), (6), (21), (25)", __name__, provides=("eta", "omega", "vel"),
+    "feasibility", "(1b), (3b), (6), (21), (25)", __name__,
+    provides=("eta", "omega", "vel", "sq_speeds"),
     uses=("mixer", "translation", "gyroscopic", "rotor_torques"),
     skips={"euler_rates": "its inverse, from the reference's angle rates"},
-    force="the inversion of (1b) is made from the reference acceleration alone")
-"""The demand of a reference under perfect tracking: body torques of the terms it can
-evaluate on the reference (eta_r, omega_r, v_r) are taken off the rotors' demand."""
+    note="terms at the reference (eta_r, omega_r, v_r) and the healthy allocation's squared "
+         "speeds (21), iterated: their force changes T, not eta_r")
+"""The demand of a reference under perfect tracking: the added terms, evaluated on the
+reference (eta_r, omega_r, v_r) and at the squared speeds of the healthy speed calculator
+(21) for that demand (iterated :data:`TERM_PASSES` times), are taken off the rotors'
+demand: their body torques off tau, their world force off m (acc + g e_z) in T. The tilt
+the force would ask for is left out (eta_r stays the inversion of the acceleration)."""
+
+TERM_PASSES = 3
+"""Passes of the fixed point speeds -> terms -> demand -> speeds (the terms are a few
+percent of the demand: each pass shrinks the change by about that factor)."""
 
 __all__ = ["Demand", "demand", "healthy_speeds_sq", "check_flyable", "alpha_range", "harmless",
            "time_grid", "flyable_grid", "flyable_problem", "DEMAND_STEP", "DIFF_STEP",
@@ -183,14 +192,39 @@ def demand(params: QuadParams, trajectory, t: np.ndarray, h=DIFF_STEP, *,
         _, eta_p = invert(params, trajectory, t + h)
         w, dw = _body_rates(eta, (eta_p - eta_m) / (2 * h), (eta_p - 2 * eta + eta_m) / h**2)
     tau = torque_from_rates(params, w.T, dw.T)  # (3b): J omega' = -omega x J omega + tau
+    u = np.column_stack([T, *tau])
     terms = FEASIBILITY.terms(params)
-    if terms:  # the rotors give the demand less the added terms' torques on the reference
-        vel = np.array([trajectory(float(tk)).vel for tk in t]).T
-        ctx = Context(eta=tuple(eta.T), omega=tuple(w.T), vel=tuple(vel))
-        extra = added_wrench(NUMPY, params, ctx, terms)[1]
+    if terms:  # the rotors give the demand less the added terms' wrench on the reference
+        u = _less_terms(params, trajectory, t, eta, w, u, terms)
+    return Demand(t=t, u=u, eta=eta)
+
+
+def _less_terms(params: QuadParams, trajectory, t: np.ndarray, eta: np.ndarray,
+                w: np.ndarray, u_rigid: np.ndarray, terms) -> np.ndarray:
+    """The rotors' demand (T, tau) less the terms' wrench, at the speeds it asks for.
+
+    The terms are evaluated at the reference and at the healthy allocation's squared
+    speeds (21) of the demand, clipped to [0, Omega_max^2]; :data:`TERM_PASSES` passes
+    of that fixed point. Their torque comes off tau; their world force F off the thrust:
+    T = ||m (acc + g e_z) - F|| (1b).
+    """
+    refs = [trajectory(float(tk)) for tk in t]
+    vel = np.array([r.vel for r in refs]).T
+    need = np.array([[r.acc[0], r.acc[1], r.acc[2] + params.g] for r in refs]) * params.m
+    u = u_rigid
+    for _ in range(TERM_PASSES):
+        sq = np.clip(np.nan_to_num(u @ params.M_inv.T, nan=0.0), 0.0, params.Omega_max_sq)
+        ctx = Context(eta=tuple(eta.T), omega=tuple(w.T), vel=tuple(vel), sq_speeds=tuple(sq.T))
+        force, extra = added_wrench(NUMPY, params, ctx, terms)
+        T = u_rigid[:, 0]
+        if force is not None:
+            T = np.linalg.norm(need - np.column_stack(np.broadcast_arrays(*force)), axis=1)
+            T = np.where(np.isnan(u_rigid[:, 0]), np.nan, T)
+        tau = u_rigid[:, 1:]
         if extra is not None:
-            tau = tuple(a - b for a, b in zip(tau, extra, strict=True))
-    return Demand(t=t, u=np.column_stack([T, *tau]), eta=eta)
+            tau = tau - np.column_stack(np.broadcast_arrays(*extra))
+        u = np.column_stack([T, tau])
+    return u
 
 
 def healthy_speeds_sq(params: QuadParams, dem: Demand) -> np.ndarray:

@@ -267,6 +267,60 @@ def spin_plot(rows: pd.DataFrame, scenarios: dict[str, dict], path: Path) -> Pat
     return path
 
 
+def spin_agreement(rows: pd.DataFrame, scenarios: dict[str, dict]) -> pd.DataFrame | None:
+    """The analytic r* (S1) against the settled yaw rate, per plant, fault time and baseline:
+    rows that settled without losing control (a lost run ends before its spin is steady)
+    and have a finite r*, and the median and largest relative
+    difference |r_settled / r* - 1| (None when no plant bounds the spin)."""
+    if "yaw_rate_settled_rad_s" not in rows:
+        return None
+    from .. import spin
+    from .analysis import _base_key, _vehicle_and_trajectory
+
+    df = rows.assign(_plant=plants(rows), _verdict=verdicts(rows))
+    steady = df["_verdict"].isin([KEPT, BEYOND]) & (df.get("settled") == True)  # noqa: E712
+    df = df[steady & df["yaw_rate_settled_rad_s"].notna() & df["rotor"].notna()
+            & df["hash"].isin(list(scenarios))]
+    if not len(df):
+        return None
+    memo: dict = {}
+
+    def r_star(r) -> float:
+        base = _base_key(scenarios[r["hash"]])
+        key = (base, int(r["rotor"]), float(r["alpha_true"]))
+        if key not in memo:
+            params, _ = _vehicle_and_trajectory(base)
+            memo[key] = spin.equilibrium(params, key[1], key[2]).r_star
+        return memo[key]
+
+    df = df.assign(_r_star=[r_star(r) for _, r in df.iterrows()])
+    df = df[np.isfinite(df["_r_star"].astype(float)) & (df["_r_star"].abs() > 1.0)]
+    if not len(df):
+        return None
+    rel = (df["yaw_rate_settled_rad_s"] / df["_r_star"] - 1.0).abs()
+    df = df.assign(_rel=rel)
+    out = []
+    for (p, t, b), sub in df.groupby(["_plant", "t_fault", "baseline"], sort=True):
+        out.append({"plant": p, "fault at [s]": t, "baseline": b, "rows": len(sub),
+                    "median |r/r* - 1|": float(sub["_rel"].median()),
+                    "max |r/r* - 1|": float(sub["_rel"].max()),
+                    "same sign": int((np.sign(sub["yaw_rate_settled_rad_s"])
+                                      == np.sign(sub["_r_star"])).sum())})
+    return pd.DataFrame(out)
+
+
+def bands(rows: pd.DataFrame) -> pd.DataFrame | None:
+    """The flyable band [alpha_lo, alpha_hi] of the analysis per plant, rotor and fault time
+    (the drag terms of a plant change its demand, so each plant has its own)."""
+    if "alpha_lo" not in rows:
+        return None
+    df = rows.assign(_plant=plants(rows)).dropna(subset=["rotor", "t_fault"])
+    if not len(df):
+        return None
+    g = df.groupby(["_plant", "rotor", "t_fault"], sort=True)[["alpha_lo", "alpha_hi"]].first()
+    return g.reset_index().rename(columns={"_plant": "plant", "t_fault": "fault at [s]"})
+
+
 def _table(df: pd.DataFrame) -> str:
     """A DataFrame as a Markdown table (no extra dependency)."""
     cols = [str(c) for c in df.columns]
@@ -308,7 +362,23 @@ def write_report(campaign, run, out: str | Path, cases: list | None = None) -> P
     first = next(iter(scenarios.values()))
     loop = (float(first["fdi"]["beta"]), 1.0 / float(first["rates"]["position_hz"]),
             first["controller"]["position"]["inversion"])  # beta, FL period, D14
-    text = render(campaign, run, rows, classes is not None, loop, figs, out)
+    extra = []
+    agree = spin_agreement(rows, scenarios)
+    if agree is not None:
+        extra += ["## Equilibrium yaw rate: analysis against simulation", "",
+                  "Rows that settled without losing control (verdict control kept or beyond "
+                  "the sensor's range; the settled yaw rate is the mean over the last settle "
+                  "window) and a bounded r* (S1) of studies/spin.py (hover, level, the "
+                  "vehicle's drag terms; |r*| > 1 rad/s). The balance is made in hover: a "
+                  "fault during the manoeuvre and the FTC's own torques move it. Figure: "
+                  "spin.png.", "", _table(agree), ""]
+    band = bands(rows) if classes is not None else None
+    if band is not None and band["plant"].nunique() > 1:
+        extra += ["## The flyable band per plant", "",
+                  "alpha_lo..alpha_hi of studies/feasibility.py alpha_range from the fault to "
+                  "the case's end, with each plant's drag terms on the reference (docs/"
+                  "feasibility.md).", "", _table(band), ""]
+    text = render(campaign, run, rows, classes is not None, loop, figs, out, extra)
     return atomic_write_text(out / "report.md", text)
 
 
@@ -422,7 +492,8 @@ def _per_value_lines(rows: pd.DataFrame) -> list[str]:
     return lines
 
 
-def render(campaign, run, rows: pd.DataFrame, analysed: bool, loop: tuple, figs, out) -> str:
+def render(campaign, run, rows: pd.DataFrame, analysed: bool, loop: tuple, figs, out,
+           extra: list[str] | None = None) -> str:
     """The text of ``report.md``."""
     parts = [f"# Campaign {campaign.name}", "", campaign.description, "",
              f"Source: `{campaign.source}`; {len(rows)} of {run.n_cases} cases have a row; "
@@ -438,5 +509,5 @@ def render(campaign, run, rows: pd.DataFrame, analysed: bool, loop: tuple, figs,
     else:
         parts.append("The feasibility analysis (quadftc_pyomo/studies/feasibility.py) is not "
                      "available yet: no boundary, classes or disagreements.")
-    parts += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figs]
+    parts += ["", *(extra or []), "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figs]
     return "\n".join(parts) + "\n"

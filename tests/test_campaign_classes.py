@@ -129,3 +129,15 @@ def test_the_feasibility_demand_with_drag_is_a_fixed_point_of_its_speeds():
     need = np.array([[r.acc[0], r.acc[1], r.acc[2] + drag.g] for r in refs]) * drag.m
     T = np.linalg.norm(need - np.column_stack(force), axis=1)
     np.testing.assert_allclose(dem.u[:, 0], T, rtol=1e-8)  # converged to its own speeds
+
+
+def test_the_headline_warns_of_rows_run_over_a_fixed_window():
+    from quadftc_pyomo.studies.campaign.report import _headline_lines
+
+    base = {"rotor": 1, "alpha": 0.3, "alpha_true": 0.3, "t_fault": 1.1, "baseline": "paper",
+            "loss_of_control": False, "beyond_range": False, "hash": "a"}
+    fixed = pd.DataFrame([{**base, "settled": None}, {**base, "hash": "b", "settled": True}])
+    text = "\n".join(_headline_lines(fixed))
+    assert "1 of 2 rows ran over a fixed window" in text
+    ruled = fixed.assign(settled=[True, False])
+    assert "fixed window" not in "\n".join(_headline_lines(ruled))

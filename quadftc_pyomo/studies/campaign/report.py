@@ -215,7 +215,18 @@ def _headline_lines(rows: pd.DataFrame) -> list[str]:
             f"more than 0.1 s: no attitude estimator, docs/sensors.md), {UNSETTLED} (the case "
             f"reached its longest window before its verdict settled), {KEPT}; only the last "
             f"keeps control. *Recoverable lost*: cases the analysis calls recoverable whose "
-            f"verdict is not {KEPT}.", "", _table(headline(rows))]
+            f"verdict is not {KEPT}.{_window_note(rows)}", "", _table(headline(rows))]
+
+
+def _window_note(rows: pd.DataFrame) -> str:
+    """A warning for rows run over a fixed window, without a settle rule (``settled`` unset)."""
+    settled = rows["settled"] if "settled" in rows else pd.Series(None, index=rows.index)
+    fixed = int(settled.isna().sum())
+    if not fixed:
+        return ""
+    return (f" **{fixed} of {len(rows)} rows ran over a fixed window without a settle rule**: "
+            f"their verdict holds for that window only, and later the spin may change it "
+            f"(campaigns/stuck_grid_plants.yaml runs the same grid until each verdict settles).")
 
 
 def spin_plot(rows: pd.DataFrame, scenarios: dict[str, dict], path: Path) -> Path | None:

@@ -221,7 +221,8 @@ def _headline_lines(rows: pd.DataFrame) -> list[str]:
 def _window_note(rows: pd.DataFrame) -> str:
     """A warning for rows run over a fixed window, without a settle rule (``settled`` unset)."""
     settled = rows["settled"] if "settled" in rows else pd.Series(None, index=rows.index)
-    fixed = int(settled.isna().sum())
+    ran = rows["loss_of_control"].notna() if "loss_of_control" in rows else True  # not crashed
+    fixed = int((settled.isna() & ran).sum())
     if not fixed:
         return ""
     return (f" **{fixed} of {len(rows)} rows ran over a fixed window without a settle rule**: "

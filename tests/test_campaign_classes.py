@@ -17,7 +17,7 @@ from quadftc_pyomo.loop.settle import BEYOND, KEPT, LOST
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.spec.presets import GYRO_RANGE
 from quadftc_pyomo.studies.campaign import analysis as an
-from quadftc_pyomo.studies.campaign.report import per_value
+from quadftc_pyomo.studies.campaign.report import label_plants, per_value, plants
 from quadftc_pyomo.studies.spin import drag_vehicle, equilibrium
 
 
@@ -141,3 +141,14 @@ def test_the_headline_warns_of_rows_run_over_a_fixed_window():
     assert "1 of 2 rows ran over a fixed window" in text
     ruled = fixed.assign(settled=[True, False])
     assert "fixed window" not in "\n".join(_headline_lines(ruled))
+
+
+def test_rows_without_a_plant_axis_take_their_cases_physics_preset():
+    rows = pd.DataFrame({"hash": ["a", "b", "c", "d"],
+                         "case.plant": [None, None, "mine", None]})
+    scen = {"a": {"vehicle": {"physics": "realistic"}}, "b": {"vehicle": {}},
+            "c": {"vehicle": {"physics": "realistic"}}}
+    got = plants(label_plants(rows, scen)).tolist()
+    assert got == ["realistic", "paper", "mine", "paper"]  # an axis label wins; d: no case
+    bare = label_plants(rows.drop(columns="case.plant"), scen)
+    assert plants(bare).tolist() == ["realistic", "paper", "realistic", "paper"]

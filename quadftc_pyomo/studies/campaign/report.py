@@ -172,6 +172,20 @@ def plants(rows: pd.DataFrame) -> pd.Series:
     return rows["case.plant"].where(rows["case.plant"].notna(), PAPER_PLANT).astype(str)
 
 
+def label_plants(rows: pd.DataFrame, scenarios: dict[str, dict]) -> pd.DataFrame:
+    """Rows with ``case.plant`` filled where no ``plant`` axis gave it: the case's
+    ``vehicle.physics`` preset (a campaign whose base flies the realistic preset is on the
+    realistic plant, not on the paper's); a row whose case is not in ``scenarios`` keeps
+    the paper's label."""
+    def preset(h):
+        vehicle = scenarios.get(h, {}).get("vehicle") or {}
+        return str(vehicle.get("physics") or PAPER_PLANT)
+
+    given = rows["case.plant"] if "case.plant" in rows else pd.Series(None, index=rows.index)
+    fill = rows["hash"].map(preset) if "hash" in rows else PAPER_PLANT
+    return rows.assign(**{"case.plant": given.where(given.notna(), fill)})
+
+
 def plant_title(plant: str) -> str:
     """A plant's label as shown beside its verdicts (the paper's marked :data:`UNBOUNDED`)."""
     return f"{plant} ({UNBOUNDED})" if plant == PAPER_PLANT else plant
@@ -356,6 +370,7 @@ def write_report(campaign, run, out: str | Path, cases: list | None = None) -> P
     out = Path(out)
     rows = run.rows.copy()
     scenarios = {c.hash: c.scenario for c in (expand(campaign) if cases is None else cases)}
+    rows = label_plants(rows, scenarios)
     classes = classify(rows, scenarios)
     if classes is not None:
         rows = rows.merge(classes, on="hash", how="left")

@@ -9,10 +9,13 @@ base:
   name: stuck_grid
   duration: 5.1               # [s] replaced per case: fault time + duration_after_fault
   trajectory: {kind: paper}   # docs/trajectory.md: x, y moving until 2.2 s, z until 3.4 s
-# Each case ends 1.5 s after its fault: the detection takes ~10 ms (paper), the
-# reconfigured loop settles or is lost well within 1 s (the position poles sit at
-# -2 rad/s, so 1.5 s is three time constants); nothing later changes the answer,
-# and it keeps `make campaign` under 10 minutes on 2 cores.
+# Each case ends 1.5 s after its fault: a fixed window, chosen to keep `make campaign`
+# short, with no settle rule. A verdict here holds for that window only: on the paper's
+# drag-free plant the yaw spin keeps growing after it (rotor 1 stuck at 0 at 2.5 s reaches
+# 384 rad/s within the window, and runs continued past it lose control), so "control kept"
+# in this store does not mean the flight stays flyable. The settled verdicts, on the
+# paper's plant and on the realistic preset, are campaigns/stuck_grid_plants.yaml's
+# (docs/campaign.md, "Windows that settle").
 duration_after_fault: 1.5
 timeout_s: 300                # [s] a case that hangs is stopped and recorded as failed
 axes:

@@ -152,3 +152,20 @@ def test_rows_without_a_plant_axis_take_their_cases_physics_preset():
     assert got == ["realistic", "paper", "mine", "paper"]  # an axis label wins; d: no case
     bare = label_plants(rows.drop(columns="case.plant"), scen)
     assert plants(bare).tolist() == ["realistic", "paper", "realistic", "paper"]
+
+
+def test_per_case_lists_each_cases_verdict_per_variant():
+    from quadftc_pyomo.studies.campaign.report import per_case
+
+    rows = pd.DataFrame({"index": range(6), "rotor": 1, "alpha": [0.1, 0.7] * 3,
+                         "t_fault": 3.6, "baseline": "paper",
+                         "case.variant": ["base", "base", "x2", "x2", "x05", "x05"],
+                         "verdict": [LOST, KEPT, LOST, LOST, BEYOND, KEPT],
+                         "fault_class": ["beyond range", "recoverable"] * 3})
+    t = per_case(rows, "variant")
+    assert list(t.columns) == ["alpha", "class (base)", "base", "x2", "x05"]
+    assert t.set_index("alpha").loc[0.7, ["base", "x2", "x05"]].tolist() == ["K", "L", "K"]
+    assert t.set_index("alpha").loc[0.1, "x05"] == "B"
+    assert per_case(rows.drop(columns="case.variant"), "variant") is None
+    many = pd.concat([rows.assign(alpha=rows["alpha"] + k) for k in range(40)])
+    assert per_case(many.assign(index=range(len(many))), "variant") is None  # 80 cases

@@ -508,6 +508,34 @@ def per_value(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
     return pd.DataFrame(out)
 
 
+SHORT = {LOST: "L", BEYOND: "B", UNSETTLED: "U", KEPT: "K"}
+"""The one-letter verdicts of :func:`per_case` (a crashed row has none: "-")."""
+
+PER_CASE_MAX = 60
+"""Most cases (rows of the table) for which :func:`per_case` lists the verdicts one by one."""
+
+
+def per_case(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
+    """The verdict of each case per value of the named axis ``axis``, one letter each
+    (:data:`SHORT`), with the analysis class of the first value's case where the rows have
+    classes; None without the axis or with more than :data:`PER_CASE_MAX` cases."""
+    col = f"case.{axis}"
+    if col not in rows or rows[col].isna().all():
+        return None
+    df = rows.assign(_v=verdicts(rows).map(lambda v: SHORT.get(v, "-")))
+    keys = [c for c in MATCH if c in df and c != col and df[c].nunique(dropna=True) > 1]
+    if not keys or df.groupby(keys).ngroups > PER_CASE_MAX:
+        return None
+    values = list(dict.fromkeys(df.sort_values("index")[col].dropna()))
+    table = df.pivot_table(index=keys, columns=col, values="_v", aggfunc="first")
+    table = table.reindex(columns=values).fillna("")
+    if "fault_class" in df:
+        first = df[df[col] == values[0]].groupby(keys)["fault_class"].first()
+        table.insert(0, f"class ({values[0]})", first.reindex(table.index).fillna(""))
+    table.columns = [str(c) for c in table.columns]
+    return table.reset_index()
+
+
 def _per_value_lines(rows: pd.DataFrame) -> list[str]:
     lines: list[str] = []
     for axis in VARIED:
@@ -516,6 +544,11 @@ def _per_value_lines(rows: pd.DataFrame) -> list[str]:
             lines += [f"## Verdicts per {axis}", "", f"Each case is matched with the case of "
                       f"the first {axis} ({table[axis].iloc[0]}) that differs from it in the "
                       f"{axis} only.", "", _table(table), ""]
+        cases = per_case(rows, axis)
+        if cases is not None:
+            lines += [f"Per case (L loss of control, B beyond the sensor's range, U unsettled, "
+                      f"K control kept; the class is the analysis' for the first {axis}):", "",
+                      _table(cases), ""]
     return lines
 
 

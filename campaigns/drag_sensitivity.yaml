@@ -2,8 +2,8 @@
 # (issue 22; docs/rotor_drag.md "Sensitivity"): the paper's FTC on the realistic preset,
 # each coefficient of physics/rotor_drag.py halved and doubled in turn, the others at
 # their values (k_d, k_z after Förster 2015; J_r an estimate). Rotor 1; alpha on a 0.2
-# grid plus 0.7 (where r* changes sign: the one stuck value whose spin stays within the
-# gyro's range); the fault during the manoeuvre and at rest; each case run until its
+# grid plus 0.7 (inside [0.62, 0.71], the stuck values whose r* stays within the gyro's
+# range at the preset's coefficients; r* changes sign near 0.67); the fault during the manoeuvre and at rest; each case run until its
 # verdict settles. 1 rotor x 7 stuck values x 2 fault times x 7 variants = 98 cases
 # (kept small for time: the cases of stuck_grid_plants take 4-5 s each on 2 cores).
 name: drag_sensitivity

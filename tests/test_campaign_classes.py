@@ -13,11 +13,11 @@ import math
 import pandas as pd
 import pytest
 
-from quadftc_pyomo.loop.settle import BEYOND, KEPT, LOST
+from quadftc_pyomo.loop.settle import BEYOND, KEPT, LOST, UNSETTLED
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.spec.presets import GYRO_RANGE
 from quadftc_pyomo.studies.campaign import analysis as an
-from quadftc_pyomo.studies.campaign.report import label_plants, per_value, plants
+from quadftc_pyomo.studies.campaign.report import label_plants, per_case, per_value, plants
 from quadftc_pyomo.studies.spin import drag_vehicle, equilibrium
 
 
@@ -79,9 +79,13 @@ def test_disagreements_count_verdicts_not_only_loss_of_control():
         _row(hash="spun_but_kept", fault_class="beyond range"),       # analysis says beyond
         _row(hash="beyond_and_beyond", fault_class="beyond range", verdict=BEYOND),  # agrees
         _row(hash="lost", verdict=LOST, loss_of_control=True, t_loss_s=2.0),
+        _row(hash="unrec_kept", fault_class="unrecoverable"),          # analysis says lost
+        _row(hash="unrec_beyond", fault_class="unrecoverable", verdict=BEYOND),  # not kept
+        _row(hash="unrec_unsettled", fault_class="unrecoverable", verdict=UNSETTLED),
     ])
     dis = an.disagreements(rows, beta=0.01).set_index("hash")
-    assert set(dis.index) == {"clipped", "spun_but_kept", "lost"}
+    assert set(dis.index) == {"clipped", "spun_but_kept", "lost", "unrec_kept"}
+    assert dis.loc["unrec_kept", "cause"].startswith("saturated but within the bounds")
     assert dis.loc["clipped", "cause"].startswith("beyond the sensor's range")
     assert dis.loc["spun_but_kept", "cause"].startswith("kept control although")
 
@@ -100,6 +104,30 @@ def test_per_value_counts_verdicts_and_changes_against_the_first_value():
     assert table["verdict differs from base"].tolist() == [0, 1, 2]
     assert table.loc["k_d_x0.5", LOST] == 3 and table.loc["base", KEPT] == 1
     assert per_value(pd.DataFrame(rows).drop(columns="case.variant"), "variant") is None
+    crashed = pd.DataFrame(rows).assign(verdict=lambda d: d["verdict"].where(d["alpha"] != 1.0))
+    table = per_value(crashed, "variant").set_index("variant")  # a crash in every variant
+    assert table["verdict differs from base"].tolist() == [0, 1, 1]
+
+
+def test_per_value_and_per_case_match_on_dotted_key_axes_too():
+    rows = [{"index": i, "case.variant": var, "case.controller.position.inversion": inv,
+             "rotor": 1, "alpha": 0.5, "t_fault": 1.1, "baseline": "paper", "verdict": v}
+            for i, (var, inv, v) in enumerate((("base", "position", KEPT),
+                                               ("base", "attitude", LOST),
+                                               ("x2", "position", KEPT),
+                                               ("x2", "attitude", LOST)))]
+    table = per_value(pd.DataFrame(rows), "variant").set_index("variant")
+    assert table["matched"].tolist() == [2, 2]
+    assert table["verdict differs from base"].tolist() == [0, 0]
+    cases = per_case(pd.DataFrame(rows), "variant").set_index(
+        "case.controller.position.inversion")
+    assert cases.loc["attitude", "x2"] == "L" and cases.loc["position", "x2"] == "K"
+
+
+def test_row_verdict_reads_numpy_bools_of_an_old_store():
+    old = pd.DataFrame({"loss_of_control": [False], "beyond_range": [True], "settled": [True]})
+    assert an.row_verdict(old.iloc[0]) == BEYOND  # all-bool frame: numpy.bool_ values
+    assert an.row_verdict(old.assign(beyond_range=False, settled=False).iloc[0]) == UNSETTLED
 
 
 
@@ -141,6 +169,8 @@ def test_the_headline_warns_of_rows_run_over_a_fixed_window():
     assert "1 of 2 rows ran over a fixed window" in text
     ruled = fixed.assign(settled=[True, False])
     assert "fixed window" not in "\n".join(_headline_lines(ruled))
+    crashed = fixed.assign(loss_of_control=[None, False])  # a crash has no window at all
+    assert "fixed window" not in "\n".join(_headline_lines(crashed))
 
 
 def test_rows_without_a_plant_axis_take_their_cases_physics_preset():
@@ -155,17 +185,16 @@ def test_rows_without_a_plant_axis_take_their_cases_physics_preset():
 
 
 def test_per_case_lists_each_cases_verdict_per_variant():
-    from quadftc_pyomo.studies.campaign.report import per_case
-
     rows = pd.DataFrame({"index": range(6), "rotor": 1, "alpha": [0.1, 0.7] * 3,
                          "t_fault": 3.6, "baseline": "paper",
                          "case.variant": ["base", "base", "x2", "x2", "x05", "x05"],
                          "verdict": [LOST, KEPT, LOST, LOST, BEYOND, KEPT],
                          "fault_class": ["beyond range", "recoverable"] * 3})
+    rows.loc[5, "fault_class"] = "beyond range"  # x05 moved the class of alpha 0.7
     t = per_case(rows, "variant")
-    assert list(t.columns) == ["alpha", "class (base)", "base", "x2", "x05"]
-    assert t.set_index("alpha").loc[0.7, ["base", "x2", "x05"]].tolist() == ["K", "L", "K"]
-    assert t.set_index("alpha").loc[0.1, "x05"] == "B"
+    assert list(t.columns) == ["alpha", "base", "x2", "x05"]
+    assert t.set_index("alpha").loc[0.7].tolist() == ["K (r)", "L (r)", "K (b)"]
+    assert t.set_index("alpha").loc[0.1, "x05"] == "B (b)"
     assert per_case(rows.drop(columns="case.variant"), "variant") is None
     many = pd.concat([rows.assign(alpha=rows["alpha"] + k) for k in range(40)])
     assert per_case(many.assign(index=range(len(many))), "variant") is None  # 80 cases

@@ -54,6 +54,7 @@ def test_the_case_hash_changes_with_the_settle_settings_and_only_with_them():
     ({**SETTLE, "max_after_fault_s": 1.0}, "settle.max_after_fault_s", ">= duration_after_fault"),
     ({"tol": 0.02, "over_s": 1.0}, "settle.max_after_fault_s", "missing required key"),
     ({**SETTLE, "floor": 1}, "settle.floor", "unknown key; allowed keys: tol, over_s"),
+    ({**SETTLE, "over_s": 4.5}, "settle.over_s", "two windows (9 s) must fit"),
 ])
 def test_a_bad_settle_key_is_one_line_naming_it(settle, key, words):
     with pytest.raises(CampaignError) as err:

@@ -207,6 +207,11 @@ def _less_terms(params: QuadParams, trajectory, t: np.ndarray, eta: np.ndarray,
     speeds (21) of the demand, clipped to [0, Omega_max^2]; :data:`TERM_PASSES` passes
     of that fixed point. Their torque comes off tau; their world force F off the thrust:
     T = ||m (acc + g e_z) - F|| (1b).
+
+    Two approximations, both second order at the trajectory's speeds (the terms are a few
+    per cent of the demand): after the fault the speeds are still the healthy allocation's,
+    not the fault allocation's (23) with the rotor stuck; and T is the norm of the needed
+    force, with eta left at the inversion of the reference (not tilted by F).
     """
     refs = [trajectory(float(tk)) for tk in t]
     vel = np.array([r.vel for r in refs]).T

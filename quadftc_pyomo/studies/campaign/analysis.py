@@ -34,6 +34,7 @@ import json
 import math
 from functools import lru_cache
 
+import numpy as np
 import pandas as pd
 
 from ...loop.settle import BEYOND, KEPT, UNSETTLED
@@ -132,8 +133,8 @@ def row_verdict(r) -> str | None:
     lost = None if lost is None or pd.isna(lost) else bool(lost)
     beyond = r.get("beyond_range")
     settled = r.get("settled")
-    return settle_verdict(lost, bool(beyond) if isinstance(beyond, bool) else False,
-                          settled if isinstance(settled, bool) else None)
+    return settle_verdict(lost, bool(beyond) if isinstance(beyond, (bool, np.bool_)) else False,
+                          bool(settled) if isinstance(settled, (bool, np.bool_)) else None)
 
 
 def _isolated_right(r) -> bool:
@@ -208,7 +209,7 @@ def disagreements(rows: pd.DataFrame, beta: float, fl_period: float = 0.1,
                   inversion: str = "position") -> pd.DataFrame:  # fmt: skip
     """``paper`` rows whose simulation contradicts their class, each with its cause:
     recoverable but not isolated right or not ``control kept`` (lost, beyond the sensor's
-    range, unsettled); unrecoverable but control not lost; beyond range by analysis but
+    range, unsettled); unrecoverable but ``control kept``; beyond range by analysis but
     ``control kept``."""
     if "fault_class" not in rows:
         return rows.iloc[0:0]
@@ -218,7 +219,7 @@ def disagreements(rows: pd.DataFrame, beta: float, fl_period: float = 0.1,
     kept = pd.Series([row_verdict(r) == KEPT for _, r in paper.iterrows()], index=paper.index,
                      dtype=bool)
     bad_rec = (paper["fault_class"] == "recoverable") & (lost | ~right | ~kept)
-    bad_unrec = (paper["fault_class"] == "unrecoverable") & ~lost & (paper["outcome"] != "error")
+    bad_unrec = (paper["fault_class"] == "unrecoverable") & kept & (paper["outcome"] != "error")
     bad_beyond = (paper["fault_class"] == "beyond range") & kept
     out = paper[bad_rec | bad_unrec | bad_beyond].copy()
     out["cause"] = pd.Series([cause(r, beta, fl_period, inversion) for _, r in out.iterrows()],

@@ -241,7 +241,7 @@ def _window_note(rows: pd.DataFrame) -> str:
         return ""
     return (f" **{fixed} of {len(rows)} rows ran over a fixed window without a settle rule**: "
             f"their verdict holds for that window only, and later the spin may change it "
-            f"(campaigns/stuck_grid_plants.yaml runs the same grid until each verdict settles).")
+            f"(a `settle` section runs each case until its verdict settles, docs/campaign.md).")
 
 
 def spin_plot(rows: pd.DataFrame, scenarios: dict[str, dict], path: Path) -> Path | None:
@@ -479,9 +479,19 @@ def _analysis(rows: pd.DataFrame, loop: tuple) -> list[str]:
 VARIED = ("variant", "trajectory")
 """Named axes whose values the report compares (``case.<axis>`` columns of the rows)."""
 
-MATCH = ("rotor", "alpha", "t_fault", "baseline", "case.plant", "case.variant",
-         "case.trajectory", "case.seed", "case.second_event")
-"""Columns that name a case apart from the compared axis (those present are matched on)."""
+MATCH = ("rotor", "alpha", "t_fault", "baseline")
+"""Columns that name a case apart from its axis labels: a case is matched on these and on
+every ``case.<axis>`` label but the compared one (named and dotted-key axes alike)."""
+
+
+def _case_keys(df: pd.DataFrame, col: str) -> tuple[pd.DataFrame, list[str]]:
+    """``df`` with its matching keys made comparable (a missing label is "-") and their
+    names: :data:`MATCH` and every ``case.*`` column but ``col``."""
+    keys = [c for c in MATCH if c in df]
+    same = {f"case.{a}" for a in ("rotor", "alpha", "fault_time", "baseline")}  # as MATCH's
+    keys += [c for c in df.columns if c.startswith("case.") and c != col and c not in same]
+    fixed = {k: df[k].astype(object).where(df[k].notna(), "-") for k in keys}
+    return df.assign(**fixed), keys
 
 
 def per_value(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
@@ -490,9 +500,8 @@ def per_value(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
     col = f"case.{axis}"
     if col not in rows or rows[col].isna().all():
         return None
-    df = rows.assign(_verdict=verdicts(rows))
+    df, keys = _case_keys(rows.assign(_verdict=verdicts(rows).fillna("-")), col)
     values = list(dict.fromkeys(df.sort_values("index")[col].dropna()))
-    keys = [c for c in MATCH if c in df and c != col]
     ref = df[df[col] == values[0]].set_index(keys)["_verdict"]
     out = []
     for v in values:
@@ -511,6 +520,9 @@ def per_value(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
 SHORT = {LOST: "L", BEYOND: "B", UNSETTLED: "U", KEPT: "K"}
 """The one-letter verdicts of :func:`per_case` (a crashed row has none: "-")."""
 
+CLASS_SHORT = {"harmless": "h", "recoverable": "r", "beyond range": "b", "unrecoverable": "u"}
+"""The one-letter analysis classes of :func:`per_case`, beside each verdict."""
+
 PER_CASE_MAX = 60
 """Most cases (rows of the table) for which :func:`per_case` lists the verdicts one by one."""
 
@@ -522,16 +534,18 @@ def per_case(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
     col = f"case.{axis}"
     if col not in rows or rows[col].isna().all():
         return None
-    df = rows.assign(_v=verdicts(rows).map(lambda v: SHORT.get(v, "-")))
-    keys = [c for c in MATCH if c in df and c != col and df[c].nunique(dropna=True) > 1]
+    cell = verdicts(rows).map(lambda v: SHORT.get(v, "-"))
+    if "fault_class" in rows:  # the class per cell: a coefficient can move a case's class
+        cell = cell + rows["fault_class"].map(lambda c: f" ({CLASS_SHORT[c]})"
+                                               if c in CLASS_SHORT else "")
+    df, keys = _case_keys(rows.assign(_v=cell), col)
+    keys = [k for k in keys if df[k].nunique() > 1]
     if not keys or df.groupby(keys).ngroups > PER_CASE_MAX:
         return None
+    if df.duplicated([*keys, col]).any():  # two rows of one cell: not a table of cases
+        return None
     values = list(dict.fromkeys(df.sort_values("index")[col].dropna()))
-    table = df.pivot_table(index=keys, columns=col, values="_v", aggfunc="first")
-    table = table.reindex(columns=values).fillna("")
-    if "fault_class" in df:
-        first = df[df[col] == values[0]].groupby(keys)["fault_class"].first()
-        table.insert(0, f"class ({values[0]})", first.reindex(table.index).fillna(""))
+    table = df.pivot(index=keys, columns=col, values="_v").reindex(columns=values).fillna("")
     table.columns = [str(c) for c in table.columns]
     return table.reset_index()
 
@@ -546,8 +560,9 @@ def _per_value_lines(rows: pd.DataFrame) -> list[str]:
                       f"{axis} only.", "", _table(table), ""]
         cases = per_case(rows, axis)
         if cases is not None:
-            lines += [f"Per case (L loss of control, B beyond the sensor's range, U unsettled, "
-                      f"K control kept; the class is the analysis' for the first {axis}):", "",
+            lines += ["Per case: L loss of control, B beyond the sensor's range, U unsettled, "
+                      "K control kept; in brackets the analysis' class of that case (h harmless, "
+                      "r recoverable, b beyond range, u unrecoverable).", "",
                       _table(cases), ""]
     return lines
 

@@ -313,6 +313,10 @@ def _settle(c: Fail, raw: Any, after: float | None) -> dict | None:
     if most < after:
         c.fail("settle.max_after_fault_s", f"must be >= duration_after_fault ({after:g} s); "
                                            f"got {most:g}")
+    if 2.0 * over > most:  # the rule compares two whole windows after the fault (loop/settle.py)
+        c.fail("settle.over_s", f"two windows ({2.0 * over:g} s) must fit in "
+                                f"settle.max_after_fault_s ({most:g} s): no case could settle; "
+                                f"got {over:g}")
     return {"tol": tol, "over_s": over, "max_after_fault_s": most}
 
 

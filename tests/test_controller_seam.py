@@ -59,9 +59,13 @@ def test_the_registry_names_are_the_schema_choices_and_the_campaign_baselines():
     assert baseline_keys("no_ftc") == {"fdi.mode": "observe"}
     assert baseline_keys(PD) == {"controller.kind": PD}
     base = scenario_to_dict(scenario_from_dict({"name": "b", "duration": 1.0}))
+    # the thrust-direction baselines are new: they write controller.kind
+    assert baseline_keys("thrust_dir") == {"controller.kind": "thrust_dir"}
     for name in CONTROLLERS:
         d = json.loads(json.dumps(base))
-        d["fdi"]["mode"] = CONTROLLERS[name].keys["fdi.mode"]
+        for dotted, value in CONTROLLERS[name].keys.items():
+            section, key = dotted.split(".")
+            d[section][key] = value
         assert baseline_of(d) == name
     d["controller"]["kind"] = PD
     assert baseline_of(d) == PD

@@ -160,6 +160,14 @@ class ModeManager:
         self._t_first = float(t)
         self._pending = (int(rotor), float(Omega_alpha_sq))
 
+    def discard(self) -> None:
+        """Drop the pending decision unapplied, as if the samples since the last commit had
+        not detected (the thrust-direction controller, while the gyro reads beyond its
+        range: docs/thrust_direction.md). The paper's scheme never calls it."""
+        self._pending = None
+        self._t_first = None
+        self._unisolated_step = 0
+
     def commit(self, t: float) -> DetectionEvent | None:
         """Apply the pending decision at control step ``t`` [s].
 

@@ -58,6 +58,18 @@ class Configuration:
     keys: Mapping[str, Any]
 
 
+def _thrust_dir(fdi_mode: str | None) -> Callable[..., Any]:
+    def build(scenario, params, *, omega0, trajectory):
+        from .thrust_dir import ThrustDirController
+
+        if fdi_mode is not None:
+            scenario = replace(scenario, fdi=replace(scenario.fdi, mode=fdi_mode))
+        return ThrustDirController.from_scenario(scenario, params, omega0=omega0,
+                                                 trajectory=trajectory)
+
+    return build
+
+
 def _fixed(mode: str) -> Callable[..., Any]:
     def build(scenario, params, *, omega0, trajectory):
         return _paper(scenario, params, omega0=omega0, trajectory=trajectory, fdi_mode=mode)
@@ -72,6 +84,12 @@ CONTROLLERS: dict[str, Configuration] = {c.name: c for c in (
                   "reconfiguration)", _fixed("observe"), {"fdi.mode": "observe"}),
     Configuration("oracle", "the paper's controller told each fault exactly at its onset",
                   _fixed("oracle"), {"fdi.mode": "oracle"}),
+    Configuration("thrust_dir", "the paper's FTC with the thrust-direction fault mode "
+                  "(docs/thrust_direction.md); its FDI isolates", _thrust_dir(None),
+                  {"controller.kind": "thrust_dir"}),
+    Configuration("thrust_dir_oracle", "the thrust-direction controller told each fault "
+                  "exactly at its onset", _thrust_dir("oracle"),
+                  {"controller.kind": "thrust_dir_oracle"}),
 )}  # fmt: skip
 """The named configurations: ``controller.kind`` and campaign baselines (their names are
 also :data:`quadftc_pyomo.spec.kinds.ControllerName`, which the scenario schema reads)."""

@@ -53,6 +53,8 @@ from .kinds import (
     CostReading,
     FDIMode,
     InversionRate,
+    NMPCObjective,
+    ThrustReference,
     degrees,
 )
 from .migration import FDI_REPLACED
@@ -135,6 +137,8 @@ class NMPCSettings:
     dt: float = field(default=nmpc_dt(Rates()), metadata=derived(  # [s] Delta t of (18)
         "Delta t of (18) = 1 / rates.attitude_hz"))
     cost_reading: CostReading = field(default="d4", metadata=derived("controller.cost_reading"))
+    objective: NMPCObjective = field(default="angles", metadata=derived(
+        "the state cost: `angles` (19)/(28); the thrust-direction controller's (TD3)/(TD4)"))
 
     @property
     def n_axes(self) -> int:
@@ -282,6 +286,58 @@ class PositionGains:
         doc="where (1b)-(2) is inverted: at the position rate, or every attitude step (D14)"))
 
 
+_FAULT_WEIGHT = PerAxis(Number(0.0, bound=WEIGHT_BOUND), axes=FAULT_AXES)
+
+
+@dataclass(frozen=True)
+class ThrustDirSettings:
+    """The fault mode of ``controller.kind: thrust_dir`` (docs/thrust_direction.md).
+
+    Used only by the ``thrust_dir`` and ``thrust_dir_oracle`` controllers: after isolation
+    their NMPC (TD1)-(TD5) holds the direction of the thrust in the world frame, with the
+    yaw predicted over the horizon, at a rate that resolves the spin.
+    """
+
+    period_steps: int = field(default=2, metadata=key(
+        Integer(1, 1000), unit="plant steps",
+        doc="attitude period under fault, in plant periods (2: 500 Hz at the 1 kHz plant); "
+            "also the NMPC's prediction step (TD1)",
+        source="docs/thrust_direction.md, measured"))
+    horizon: int = field(default=10, metadata=key(
+        Integer(1, 100), unit="steps", doc="prediction horizon of (TD5)",
+        source="docs/thrust_direction.md, measured"))
+    Q_n: float = field(default=1.0, metadata=key(
+        Number(0.0, bound=WEIGHT_BOUND),
+        doc="weight of the thrust-direction error (TD3) (or the angle error of (TD4))",
+        source="the paper's Q = I_2 of (28)"))
+    Q_dtau: tuple[float, float] = field(default=(0.1, 0.1), metadata=key(
+        _FAULT_WEIGHT, doc="diagonal of the torque-increment weight of (TD5), roll and pitch",
+        source="the paper's Q_dtau = 0.1 I_2 of (28)"))
+    reference: ThrustReference = field(default="direction", metadata=key(
+        Choice.of(ThrustReference), source="docs/thrust_direction.md, measured",
+        doc="`direction`: cost on the horizontal body z axis against the demanded direction "
+            "(TD3); `inversion`: the inversion (17) redone at each predicted yaw (TD4)"))
+    fast_position: bool = field(default=True, metadata=key(
+        Flag(), source="docs/thrust_direction.md",
+        doc="under fault the FL position law (17) runs at the attitude rate of `period_steps`"))
+
+    hold_when_clipped: bool = field(default=True, metadata=key(
+        Flag(), source="docs/thrust_direction.md (TD6), measured",
+        doc="under fault, a detection is not applied while the gyro reads beyond its range "
+            "(the residual (34) then measures the clipping, not the fault)"))
+    rates_from_angles: bool = field(default=True, metadata=key(
+        Flag(), source="docs/thrust_direction.md (TD7), measured",
+        doc="under fault, a body rate read at the gyro's range is replaced by the one of the "
+            "measured angles' change over the period"))
+
+    def nmpc(self, dt_plant: float, cost_reading: str) -> NMPCSettings:
+        """The fault NMPC's settings: horizon, weights, step ``period_steps * dt_plant``."""
+        objective = "thrust_dir" if self.reference == "direction" else "thrust_dir_inversion"
+        return NMPCSettings(horizon=self.horizon, Q_eta=(self.Q_n, self.Q_n),
+                            Q_dtau=tuple(self.Q_dtau), dt=self.period_steps * dt_plant,
+                            cost_reading=cost_reading, objective=objective)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class ControllerSettings:
     """Which controller flies, and the paper's controller's attitude and position settings."""
@@ -290,8 +346,10 @@ class ControllerSettings:
         NameOrPath(get_args(ControllerName), IMPORT_PATH),
         doc="the controller: a named configuration (`paper`: the paper's FTC, `fdi.mode` "
             "says what its FDI does; `no_ftc`: its FDI only observes; `oracle`: the fault "
-            "known at its onset) or a user's class `package.module:Class`, imported when the "
-            "scenario is loaded: its code runs (docs/controllers.md)",
+            "known at its onset; `thrust_dir`, `thrust_dir_oracle`: the same with the "
+            "thrust-direction fault mode, docs/thrust_direction.md) or a user's class "
+            "`package.module:Class`, imported when the scenario is loaded: its code runs "
+            "(docs/controllers.md)",
         source="the paper's scheme"))
     options: dict = field(default_factory=dict, hash=False, metadata=key(
         Options(), doc="settings of a user's controller, checked by its `check_options` "
@@ -330,6 +388,9 @@ class ControllerSettings:
             "velocity and the rotor speeds (rotor drag, induced inflow: the yaw damping of "
             "(26)/(28)), both held over the horizon at the measured velocity and the squared "
             "speeds of the last applied command (docs/rotor_drag.md, \"The controller's side\")"))
+    thrust_dir: ThrustDirSettings = field(default_factory=ThrustDirSettings, metadata=key(
+        Section(ThrustDirSettings), doc="fault mode of `kind: thrust_dir` "
+                                        "(docs/thrust_direction.md); other kinds ignore it"))
 
     def assumed_tau_m(self, vehicle: VehicleSettings) -> float:
         """The motor time constant the controller assumes [s]."""

@@ -17,7 +17,9 @@ TrajectoryKind = Literal["paper", "hover", "steps", "waypoints", "circle", "lemn
 FDIMode = Literal["paper", "observe", "oracle"]  # the FTC, the FDI only observing, the fault known
 InversionRate = Literal["position", "attitude"]  # D14: where the FL inversion (1b)-(2) is redone
 CostReading = Literal["d4", "literal"]  # D4: two readings of the cost (19), (28)
-ControllerName = Literal["paper", "no_ftc", "oracle"]  # control.registry.CONTROLLERS
+ControllerName = Literal["paper", "no_ftc", "oracle", "thrust_dir", "thrust_dir_oracle"]  # registry
+ThrustReference = Literal["direction", "inversion"]  # docs/thrust_direction.md (TD3), (TD4)
+NMPCObjective = Literal["angles", "thrust_dir", "thrust_dir_inversion"]  # which state cost
 IMPORT_PATH = (r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*"
                r":[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
 """``package.module:Class`` of a user's controller (the class may be nested: ``m:Outer.In``)."""

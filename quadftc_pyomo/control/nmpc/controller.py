@@ -144,6 +144,11 @@ class AttitudeController:
         """Last applied torque [N m] (u(-1) of the next step, unscaled)."""
         return self._tau_prev.copy()
 
+    def set_previous_torque(self, tau: np.ndarray) -> None:
+        """Take ``tau`` [N m] as the last applied torque: u(-1) of the next step's cost, when
+        another controller applied it (the thrust-direction fault mode taking over)."""
+        self._tau_prev = np.array(tau, dtype=float).reshape(3)
+
     # ------------------------------------------------------------------ steps
     def step(
         self, mode: Mode, eta: np.ndarray, omega: np.ndarray, eta_ref: np.ndarray, T_r: float,

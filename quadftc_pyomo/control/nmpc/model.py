@@ -33,7 +33,17 @@ import numpy as np
 import pyomo.environ as pyo
 
 from ...physics.consumers import ATTITUDE_PREDICTION, declare
-from ...physics.dynamics import NEEDS, NUMPY, Context, body_torque, euler_rates, pyomo_ops, rotation
+from ...physics.dynamics import (
+    NEEDS,
+    NUMPY,
+    Context,
+    body_torque,
+    euler_rates,
+    invert_translation,
+    pyomo_ops,
+    rotation,
+    thrust_axis,
+)
 from ...physics.params import FaultAllocation, QuadParams
 from ...physics.rotor_model import decay, mean_weight
 from ...spec.config import NMPCSettings
@@ -211,7 +221,36 @@ def _declare_rotor_lag(m: pyo.ConcreteModel, dt: float, tau_m: float, cmd):
     return lambda m, s, a: c_mean * m.u_act[s, a] + (1.0 - c_mean) * cmd(m, s, a)
 
 
-def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings) -> None:
+def _state_error(m: pyo.ConcreteModel, params: QuadParams | None, objective: str):
+    """``error(m, s, c)``: the c-th error of the state term at stage s.
+
+    ``angles``: eta_c(s) - eta_ref_c, the paper's (19)/(28). The thrust-direction fault
+    models (docs/thrust_direction.md) read ``eta_ref`` as the demanded horizontal thrust
+    direction (n_x, n_y) of (TD2): ``thrust_dir`` compares the horizontal part of the
+    predicted body z axis n(eta(s)) with it (TD3); ``thrust_dir_inversion`` compares roll
+    and pitch with the inversion (17) of that direction at the predicted yaw psi(s) (TD4).
+    Both turn the body-frame reference with the yaw predicted inside the horizon.
+    """
+    if objective == "angles":
+        return lambda m, s, c: m.eta[s, c] - m.eta_ref[c]
+    ops = pyomo_ops()
+    eta = {s: (m.eta[s, 0], m.eta[s, 1], m.eta[s, 2]) for s in m.K}
+    if objective == "thrust_dir":
+        n = {s: thrust_axis(ops, eta[s]) for s in m.K}  # R e_z of (2) at eta(s), (TD3)
+        return lambda m, s, c: n[s][c] - m.eta_ref[c]
+    if objective != "thrust_dir_inversion" or params is None:
+        raise ValueError(f"unknown NMPC objective {objective!r}")
+    # (TD4): the acceleration g n / n_z has the direction n, so (17)'s inversion of it at
+    # psi(s) gives the roll and pitch that point the thrust along n at that yaw
+    nx, ny = m.eta_ref[0], m.eta_ref[1]
+    nz = ops.sqrt(1.0 - nx * nx - ny * ny)  # |n_h| <= sin(eps_max) < 1 (TD2)
+    acc = (params.g * nx / nz, params.g * ny / nz, 0.0)
+    ref = {s: invert_translation(ops, params, acc, eta[s][2])[1:] for s in m.K}
+    return lambda m, s, c: m.eta[s, c] - ref[s][c]
+
+
+def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings,
+                       params: QuadParams | None = None) -> None:  # fmt: skip
     """Cost (19)/(28) in the reading ``settings.cost_reading`` (D4 of docs/nmpc.md).
 
     ``d4``: state term over s = 1..N, increments from u(-1), the torque applied
@@ -224,12 +263,13 @@ def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings) -> None:
     R = settings.Q_dtau
     literal = settings.cost_reading == "literal"
     N = len(m.Kin)
+    error = _state_error(m, params, getattr(settings, "objective", "angles"))
 
     def _cost(m):
         states = range(0, N) if literal else range(1, N + 1)
         state = sum(
-            Q[c] * (m.eta[s, c] - m.eta_ref[c]) ** 2 for s in states for c in m.C
-        )  # (19)/(28) state term, s = 1..N (D4) or 0..N-1 (as printed)
+            Q[c] * error(m, s, c) ** 2 for s in states for c in m.C
+        )  # (19)/(28) state term, s = 1..N (D4) or 0..N-1 (as printed); (TD3)/(TD4)
         inc = sum(
             R[c] * (m.u[s, c] - (m.u_prev[c] if s == 0 else m.u[s - 1, c])) ** 2
             for s in m.Kin
@@ -326,7 +366,9 @@ def build_fault_model(
     fa = FaultAllocation.for_rotor(params, rotor)
     N = int(settings.horizon)
     ts = params.torque_scale
-    m = pyo.ConcreteModel(name=f"fault_nmpc_rotor{rotor}")
+    objective = getattr(settings, "objective", "angles")
+    tag = "fault_nmpc" if objective == "angles" else "thrust_dir_nmpc"  # docs/thrust_direction.md
+    m = pyo.ConcreteModel(name=f"{tag}_rotor{rotor}")
     m.kind, m.rotor, m.held = "fault", rotor, bool(held)
     _declare_states(m, N, 2)
     m.Omega_alpha_sq = pyo.Param(mutable=True, initialize=0.0)  # Omega_{i,alpha}^2 [rpm^2]
@@ -345,8 +387,9 @@ def build_fault_model(
     # ---- constraints (25): 0 <= Mhat_!i^-1 ([T_r; tau2] - Mhat_i Omega_a^2) / Om_max^2 <= 1
     _declare_fault_set(m, params, fa, ts)  # (25)
 
-    # ---- objective (28): phi, theta only; yaw is predicted, not penalised
-    _declare_objective(m, settings)
+    # ---- objective (28): phi, theta only; yaw is predicted, not penalised; or the thrust
+    # direction against the demanded one (TD3)-(TD5), docs/thrust_direction.md
+    _declare_objective(m, settings, params)
     return m
 
 

@@ -137,7 +137,8 @@ def test_the_grading_reads_the_controller_s_fallback_column():
                               "finish, inform_fault, log_fields"),
     (f"{SUPPORT}:LacksLoopColumns", "log_columns must contain every column the loop fills"),
     (f"{SUPPORT}:NoTimes", "lacks times of the Controller protocol"),
-    ("pd controller", "must be one of paper, no_ftc, oracle or an import path"),
+    ("pd controller", "must be one of paper, no_ftc, oracle, thrust_dir, thrust_dir_oracle or "
+                      "an import path"),
     ("tests.support.exiting_controller:C", "importing module 'tests.support.exiting_controller' "
                                            "failed: SystemExit: 3"),
     (f"{SUPPORT}:RaisesInBuild", "RaisesInBuild.from_scenario failed: RuntimeError: no motors"),

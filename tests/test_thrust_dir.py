@@ -22,9 +22,11 @@ import pytest
 import yaml
 
 from quadftc_pyomo.control.nmpc import cache
-from quadftc_pyomo.control.thrust_dir import demanded_direction, horizontal_axis
+from quadftc_pyomo.control.thrust_dir import demanded_direction, horizontal_axis, hover_spin
 from quadftc_pyomo.physics.params import QuadParams
 from quadftc_pyomo.spec.config import IpoptSettings, ThrustDirSettings, fault_nmpc_defaults
+from quadftc_pyomo.spec.scenario import scenario_from_dict
+from quadftc_pyomo.studies.spin import drag_vehicle, equilibrium
 from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,8 +126,9 @@ def test_thrust_dir_flies_through_run_and_reports_its_checks(tmp_path):
     assert '"thrust_dir"' in text
     checks = summary["solver"]["isolation_checks"]
     assert checks and checks[0]["rotor"] == 3
-    assert checks[0]["flyable"] is (checks[0]["alpha_range"][0] <= checks[0]["alpha_estimated"]
-                                    <= checks[0]["alpha_range"][1])
+    eq = equilibrium(_realistic(), 3, checks[0]["alpha_estimated"])
+    assert checks[0]["flyable"] is eq.feasible
+    assert checks[0]["r_star"] == pytest.approx(eq.r_star, rel=1e-9)
     assert isinstance(checks[0]["r_star_in_gyro_range"], bool)  # the preset has a gyro range
     log = pd.read_csv(tmp_path / "out" / "log.csv")
     fault = log[log.mode_rotor == 3]
@@ -135,3 +138,41 @@ def test_thrust_dir_flies_through_run_and_reports_its_checks(tmp_path):
     assert np.isfinite(fault[["n_x", "n_y", "n_x_r", "n_y_r"]].to_numpy()).all()
     healthy = log[log.mode_rotor == 0]
     assert np.allclose(np.diff(healthy.t.to_numpy()), 1e-2, atol=1e-9)
+
+
+def test_every_equation_of_the_page_is_cited_by_the_code_it_names():
+    import importlib
+    import inspect
+    import re
+
+    text = (ROOT / "docs" / "thrust_direction.md").read_text()
+    table = text.split("## Equations in the code", 1)[1].split("##", 1)[0]
+    rows = re.findall(r"^\| \((TD\d)\) \| (.+) \|$", table, flags=re.M)
+    assert [r[0] for r in rows] == [f"TD{k}" for k in range(1, 9)]
+    for item, cell in rows:
+        for target in re.findall(r"`([\w.]+)`", cell):
+            parts = target.split(".")
+            for cut in range(len(parts), 0, -1):  # the longest importable module prefix
+                try:
+                    obj = importlib.import_module(".".join(parts[:cut]))
+                    break
+                except ModuleNotFoundError:
+                    continue
+            for name in parts[cut:]:
+                obj = getattr(obj, name)
+            assert f"({item})" in inspect.getsource(obj), (item, target)
+
+
+def _realistic() -> QuadParams:
+    return scenario_from_dict({"name": "v", "duration": 1.0,
+                               "vehicle": {"physics": "realistic"}}).vehicle.params()
+
+
+@pytest.mark.parametrize("rotor, alpha", [(1, 0.3), (2, 0.5), (3, 0.2), (4, 0.7), (1, 0.97)])
+def test_hover_spin_is_the_spin_study_s_equilibrium(rotor, alpha):
+    for params in (_realistic(), drag_vehicle()):
+        eq = equilibrium(params, rotor, alpha)
+        flyable, r_star = hover_spin(params, rotor, alpha)
+        assert flyable is eq.feasible
+        assert r_star == pytest.approx(eq.r_star, rel=1e-9, abs=1e-9)
+    assert math.isnan(hover_spin(PARAMS, rotor, alpha)[1])  # no damping: no equilibrium

@@ -163,7 +163,7 @@ class ModeManager:
     def discard(self) -> None:
         """Drop the pending decision unapplied, as if the samples since the last commit had
         not detected (the thrust-direction controller, while the gyro reads beyond its
-        range: docs/thrust_direction.md). The paper's scheme never calls it."""
+        range, (TD6) of docs/thrust_direction.md). The paper's scheme never calls it."""
         self._pending = None
         self._t_first = None
         self._unisolated_step = 0

@@ -16,11 +16,11 @@ rotor i:
 * the mode switch keeps the paper's attitude period: commits (and so the summary's
   detection events) happen at the same instants as in the paper's scheme.
 
-At each applied detection it records in :attr:`isolation_checks` whether the estimated
-stuck value is flyable (:func:`~quadftc_pyomo.studies.feasibility.alpha_range` over the
-rest of the run) and, with a gyro range, whether the predicted equilibrium yaw rate
-(:func:`~quadftc_pyomo.studies.spin.equilibrium`) is inside it; ``summary.json`` shows
-them under ``solver``. They are not detection events.
+At each applied detection it records in :attr:`isolation_checks` (TD8) whether the
+estimated stuck value is flyable (hover inside the set (25)) and, with a gyro range,
+whether the equilibrium yaw rate r* of that estimate (:func:`hover_spin`, the balance of
+``studies/spin.py``) is inside it; ``summary.json`` shows them under ``solver``. They are
+not detection events.
 """
 
 from __future__ import annotations
@@ -30,12 +30,15 @@ from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
+from scipy.optimize import brentq
 
-from ..physics.params import QuadParams
+from ..physics.dynamics import FLOAT, Context, body_torque, mixer
+from ..physics.params import FaultAllocation, QuadParams
 from ..physics.rotor_model import INSTANT, RotorModel
 from ..physics.sensors import Measurement
 from ..spec.config import ControllerSettings, FDISettings, Rates, Scenario, ThrustDirSettings
 from ..spec.kinds import NO_RANGE
+from .allocation import fault_speeds_sq
 from .ftc import PAPER_COLUMNS, AttitudeRecord, FaultTolerantController, Schedule
 from .modes import Mode
 from .nmpc.controller import AttitudeController
@@ -76,8 +79,6 @@ class ThrustDirController(FaultTolerantController):
     ----------
     params, controller, fdi, rates, trajectory, omega0, oracle, rotor
         As :class:`~.ftc.FaultTolerantController`.
-    duration : float
-        [s] length of the run: the window of the flyability check at isolation.
     gyro_range : float or None
         [rad/s] the gyro's range (``noise.gyro_range``), None without one.
     """
@@ -87,8 +88,8 @@ class ThrustDirController(FaultTolerantController):
     def __init__(self, params: QuadParams, controller: ControllerSettings, fdi: FDISettings,
                  rates: Rates, trajectory: Callable[[float], RefPoint],
                  omega0: np.ndarray | None = None, oracle: bool = False,
-                 rotor: RotorModel = INSTANT, duration: float = math.inf,
-                 gyro_range: float | None = None) -> None:  # fmt: skip
+                 rotor: RotorModel = INSTANT, gyro_range: float | None = None,
+                 ) -> None:  # fmt: skip
         super().__init__(params, controller, fdi, rates, trajectory, omega0, oracle, rotor)
         td: ThrustDirSettings = controller.thrust_dir
         self.td = td
@@ -100,13 +101,11 @@ class ThrustDirController(FaultTolerantController):
         self.td_attitude = AttitudeController(params, replace(controller, fault=nmpc), rotor)
         if self.fdi_enabled or self.oracle:  # built now, not inside the first fault step
             self.td_attitude.prepare((1, 2, 3, 4))
-        self.duration = float(duration)
         self.gyro_range = gyro_range
         self.isolation_checks: list[dict] = []
         self._n_des = np.full(2, np.nan)
         self._clipped = False  # a gyro reading was clipped since the last commit instant
         self._eta_prev: np.ndarray | None = None  # angles of the previous fault step
-        self._ranges: dict[int, tuple[float, float] | None] = {}
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, params: QuadParams | None = None,
@@ -121,7 +120,6 @@ class ThrustDirController(FaultTolerantController):
         rng = scenario.noise.gyro_range
         return cls(params or scenario.vehicle.params(), ctrl, scenario.fdi, scenario.rates,
                    traj, omega0, oracle=scenario.fdi.mode == "oracle", rotor=rotor,
-                   duration=scenario.duration,
                    gyro_range=None if rng == NO_RANGE else float(rng))  # fmt: skip
 
     # ------------------------------------------------------------------ protocol
@@ -220,27 +218,54 @@ class ThrustDirController(FaultTolerantController):
 
     # ------------------------------------------------------------------ isolation checks
     def _check_isolation(self, t: float, mode: Mode) -> None:
-        """Record whether the isolated stuck value is flyable and the spin within the gyro."""
-        from ..studies.feasibility import alpha_range  # studies sit above control
-        from ..studies.spin import equilibrium
-
+        """(TD8): record whether the isolated stuck value is flyable (hover inside (25))
+        and the equilibrium spin r* within the gyro's range."""
         rotor = int(mode.rotor)
         alpha = math.sqrt(mode.Omega_alpha_sq) / self.params.Omega_max
-        if rotor not in self._ranges:
-            t1 = self.duration if math.isfinite(self.duration) else t + 4.0
-            self._ranges[rotor] = alpha_range(self.params, self.trajectory, rotor, t,
-                                              max(t1, t + 0.1))  # fmt: skip
-        rng = self._ranges[rotor]
-        r_star = float(equilibrium(self.params, rotor, alpha).r_star)
-        note = {"t": float(t), "rotor": rotor, "alpha_estimated": alpha,
-                "alpha_range": None if rng is None else [float(rng[0]), float(rng[1])],
-                "flyable": rng is not None and rng[0] <= alpha <= rng[1],
-                "r_star": r_star if math.isfinite(r_star) else None,
-                "gyro_range": self.gyro_range,
-                "r_star_in_gyro_range": (None if self.gyro_range is None else
-                                         bool(math.isfinite(r_star)
-                                              and abs(r_star) <= self.gyro_range))}  # fmt: skip
-        self.isolation_checks.append(note)
+        flyable, r_star = hover_spin(self.params, rotor, alpha)
+        rng = self.gyro_range
+        self.isolation_checks.append({
+            "t": float(t), "rotor": rotor, "alpha_estimated": alpha, "flyable": flyable,
+            "r_star": r_star if math.isfinite(r_star) else None, "gyro_range": rng,
+            "r_star_in_gyro_range": (None if rng is None
+                                     else bool(math.isfinite(r_star) and abs(r_star) <= rng)),
+        })  # fmt: skip
+
+
+R_LIMIT = 1.0e5
+"""[rad/s] largest |r| searched for r* of (TD8); beyond it no term bounds the spin."""
+
+
+def hover_spin(params: QuadParams, rotor: int, alpha: float) -> tuple[bool, float]:
+    """(TD8): hover with ``rotor`` stuck at ``alpha``: flyable, and its yaw rate r* [rad/s].
+
+    Flyable: the healthy speeds (23) of thrust m g and zero roll and pitch torque lie in
+    [0, Omega_max] (hover inside the set (25), the FTC's own check). r*: the yaw rate at
+    which the rotors' yaw torque (6) and the vehicle's terms (physics source) balance,
+    level and at rest (NaN when no term bounds the spin: the paper's plant). The same
+    balance as ``studies/spin.py`` ``equilibrium`` (tests/test_thrust_dir.py compares).
+    """
+    fa = FaultAllocation.for_rotor(params, rotor)
+    sq = fault_speeds_sq(fa, params.m * params.g, np.zeros(2), (alpha * params.Omega_max) ** 2)
+    flyable = bool(np.all(sq >= 0.0) and np.all(sq <= params.Omega_max_sq * (1.0 + 1e-12)))
+    sq_ok = np.maximum(sq, 0.0).tolist()
+    tau = mixer(params, sq_ok)
+
+    def yaw(r: float) -> float:
+        ctx = Context(eta=(0.0, 0.0, 0.0), omega=(0.0, 0.0, r), vel=(0.0, 0.0, 0.0),
+                      sq_speeds=sq_ok)  # fmt: skip
+        return float(body_torque(FLOAT, params, tau[1:], ctx, params.terms)[2])
+
+    y0 = yaw(0.0)
+    if y0 == 0.0:
+        return flyable, 0.0
+    hi = math.copysign(1.0, y0)  # the spin goes the torque's way: bracket the root there
+    while abs(hi) <= R_LIMIT and math.copysign(1.0, yaw(hi)) == math.copysign(1.0, y0):
+        hi *= 2.0
+    if abs(hi) > R_LIMIT:
+        return flyable, math.nan
+    lo, up = sorted((0.0, hi))
+    return flyable, float(brentq(yaw, lo, up, xtol=1e-12, rtol=1e-12))
 
 
 class _Record(AttitudeRecord):

@@ -331,7 +331,8 @@ class ThrustDirSettings:
             "measured angles' change over the period"))
 
     def nmpc(self, dt_plant: float, cost_reading: str) -> NMPCSettings:
-        """The fault NMPC's settings: horizon, weights, step ``period_steps * dt_plant``."""
+        """The fault NMPC's settings: horizon, weights, step ``period_steps * dt_plant`` of
+        the prediction (TD1), the state cost (TD3) or (TD4) in (TD5)."""
         objective = "thrust_dir" if self.reference == "direction" else "thrust_dir_inversion"
         return NMPCSettings(horizon=self.horizon, Q_eta=(self.Q_n, self.Q_n),
                             Q_dtau=tuple(self.Q_dtau), dt=self.period_steps * dt_plant,

@@ -251,7 +251,8 @@ def _state_error(m: pyo.ConcreteModel, params: QuadParams | None, objective: str
 
 def _declare_objective(m: pyo.ConcreteModel, settings: NMPCSettings,
                        params: QuadParams | None = None) -> None:  # fmt: skip
-    """Cost (19)/(28) in the reading ``settings.cost_reading`` (D4 of docs/nmpc.md).
+    """Cost (19)/(28) in the reading ``settings.cost_reading`` (D4 of docs/nmpc.md), or
+    (TD5) of the thrust-direction models (its state term :func:`_state_error`).
 
     ``d4``: state term over s = 1..N, increments from u(-1), the torque applied
     before. ``literal``: (19) as printed, state term over s = 0..N-1 (eta(N) not
@@ -339,6 +340,10 @@ def build_fault_model(
     held: bool = False,
 ) -> pyo.ConcreteModel:
     """Attitude NMPC under fault (23)-(28) for stuck rotor ``rotor`` (1-based).
+
+    With ``settings.objective`` other than ``angles`` it is the thrust-direction model of
+    docs/thrust_direction.md: the same prediction (TD1) (the yaw of (26) and the terms),
+    the cost (TD5) on the thrust direction (TD3) or on (17) at the predicted yaw (TD4).
 
     Parameters
     ----------

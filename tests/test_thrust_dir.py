@@ -176,3 +176,19 @@ def test_hover_spin_is_the_spin_study_s_equilibrium(rotor, alpha):
         assert flyable is eq.feasible
         assert r_star == pytest.approx(eq.r_star, rel=1e-9, abs=1e-9)
     assert math.isnan(hover_spin(PARAMS, rotor, alpha)[1])  # no damping: no equilibrium
+
+
+def test_thrust_dir_and_its_oracle_fly_through_a_campaign(tmp_path):
+    camp = tmp_path / "c.yaml"
+    camp.write_text(yaml.safe_dump({
+        "name": "td", "base": {"name": "td", "duration": 1.0,
+                               "controller": {"solver": "sqp"}},
+        "duration_after_fault": 0.2,
+        "axes": {"rotor": [3], "alpha": [0.6], "fault_time": [0.1],
+                 "baseline": ["thrust_dir", "thrust_dir_oracle"]}}, sort_keys=False))
+    res = run_cli("campaign", camp, "--out", tmp_path / "out", "--workers", "1", "--no-report")
+    assert res.returncode == 0, res.stderr
+    rows = [json.loads(x) for x in (tmp_path / "out" / "rows.jsonl").read_text().splitlines()]
+    assert sorted(r["baseline"] for r in rows) == ["thrust_dir", "thrust_dir_oracle"]
+    assert all(r["rotor_isolated"] == 3 for r in rows)  # the FDI isolated, or told
+    assert all(r["outcome"] == "completed" for r in rows)

@@ -7,7 +7,7 @@ BENCH_STAMP := $(VENV)/.installed-bench
 EXTRAS_STAMP := $(VENV)/.installed-extras
 PYTEST_ARGS ?=
 
-.PHONY: all venv test test-extras test-all lint reproduce figures claims timings loop-outside diagnose validate docs campaign clean help
+.PHONY: all venv test test-extras test-all lint reproduce figures claims timings loop-outside diagnose validate docs campaign thrust-dir clean help
 
 help:
 	@echo "make reproduce  - run the paper's scenario and regenerate results/ (figures, claims.md)"
@@ -21,6 +21,7 @@ help:
 	@echo "make diagnose   - IDAES structural diagnostics of both NMPC models"
 	@echo "make real-motors - rotor-lag study (results/real_motors.md, ~3 min on 2 cores)"
 	@echo "make campaign   - fault campaigns stuck_grid.yaml and stuck_grid_plants.yaml (results/campaigns/)"
+	@echo "make thrust-dir - score the thrust-direction FTC: its campaigns (resumed), then results/thrust_dir.{md,png}"
 	@echo "make sweeps     - where the claims hold: family and open choices, FDI ROC (results/sweeps/, results/fdi_roc.*; ~20 min)"
 	@echo "make mutants    - mutation testing, writes results/mutation.md (84 min from scratch; not for CI)"
 
@@ -86,6 +87,17 @@ campaign: $(STAMP)
 	$(PY) -m quadftc_pyomo.studies.campaign.checks campaigns/stuck_grid_plants.yaml \
 		--out results/campaigns/stuck_grid_plants > results/campaigns/stuck_grid_plants/checks.txt; \
 		s=$$?; cat results/campaigns/stuck_grid_plants/checks.txt; exit $$s
+
+# docs/thrust_direction_eval.md: the new controller's cases (resumed; exit 5, some case crashed,
+# still scores: a crash is a row without a verdict), then the page from the stores. The held-out
+# files are meant to run only once the controller's parameters are frozen.
+THRUST_DIR_CAMPAIGNS := thrust_dir_grid thrust_dir_heldout thrust_dir_heldout_family
+thrust-dir: $(STAMP)
+	@for c in $(THRUST_DIR_CAMPAIGNS); do \
+		$(PY) -m quadftc_pyomo campaign campaigns/$$c.yaml --out results/campaigns/$$c; \
+		s=$$?; [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
+	done
+	$(PY) -m quadftc_pyomo.studies.thrust_dir
 
 # docs/claims.md: campaigns resume; make reproduce reads results/sweeps/holds.json
 .PHONY: sweeps

@@ -287,3 +287,22 @@ def test_the_campaign_files_expand_with_baselines_that_exist():
         data = _yaml(name)
         data["axes"]["baseline"] = [swap.get(b, b) for b in data["axes"]["baseline"]]
         assert len(expand(campaign_from_dict(data, str(CAMPAIGNS / name)))) == n
+
+
+def test_the_flight_shown_is_rerun_from_its_store(tmp_path):
+    """The case paper loses and the new one keeps is re-run from its campaign file (both
+    rows), and its thrust direction comes from the run folders' log.csv."""
+    store = tmp_path / "tiny"
+    _write_store(store, {"paper": [LOST, KEPT, KEPT, KEPT], "oracle": [KEPT, KEPT, KEPT, KEPT],
+                         "no_ftc": [LOST] * 4})
+    page = td.write_page([("grid", str(CAMPAIGNS / "tiny.yaml"), str(store))],
+                         tmp_path / "thrust_dir.md", new="oracle", ref="paper",
+                         classes=("recoverable", "unrecoverable", "harmless"), plant="paper")
+    folders = sorted(p.name for p in (tmp_path / "thrust_dir_flight").iterdir() if p.is_dir())
+    assert [f.split("_")[0] for f in folders] == ["oracle", "paper"]
+    text = page.read_text()
+    assert "rotor 1 stuck at alpha = 0.55 at 0.3 s" in text
+    lines = [x for x in text.splitlines() if "thrust-direction error after the fault" in x]
+    assert len(lines) == 2 and all("detection(s)" in x for x in lines)
+    d = td.flight_directions(tmp_path / "thrust_dir_flight" / folders[1])
+    assert len(d) > 10 and d["error_deg"].notna().all()

@@ -556,6 +556,16 @@ def render(scores: pd.DataFrame, rows: pd.DataFrame, sets, flight_text: list[str
     return "\n".join(parts)
 
 
+def _events_text(folder: Path) -> str:
+    """The FDI events of a run folder's ``summary.json``: detections (time, rotor) and
+    unisolated samples (the rows of a store hold no detection count)."""
+    import json
+
+    s = json.loads((folder / "summary.json").read_text())
+    det = ", ".join(f"{d['t']:.3f} s rotor {d['rotor']}" for d in s["detections"]) or "none"
+    return f"{len(s['detections'])} detection(s) ({det}), {s['unisolated']} unisolated samples"
+
+
 def _flight(cases: pd.DataFrame, out: Path, new: str, ref: str, do_rerun: bool, plant: str,
             classes: tuple[str, ...] | None):  # fmt: skip
     """(figure part, page lines) of the flight shown; reruns both rows of the case."""
@@ -577,7 +587,7 @@ def _flight(cases: pd.DataFrame, out: Path, new: str, ref: str, do_rerun: bool, 
         after = d[d["t"] >= t0]
         lines.append(f"- {b}: run folder `{folders[b]}`; thrust-direction error after the "
                      f"fault: median {after['error_deg'].median():.1f} deg, max "
-                     f"{after['error_deg'].max():.1f} deg")
+                     f"{after['error_deg'].max():.1f} deg; {_events_text(folders[b])}")
     lines += ["", "n = R e_z of (2) from log.csv's phi, theta, psi; n_ref: the FL law (17) "
               "at each logged step, inverted at the logged yaw (docs/thrust_direction_eval.md)."]
     return {"flights": flights, "t_fault": t0, "title": what}, lines

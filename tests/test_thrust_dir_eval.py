@@ -306,3 +306,17 @@ def test_the_flight_shown_is_rerun_from_its_store(tmp_path):
     assert len(lines) == 2 and all("detection(s)" in x for x in lines)
     d = td.flight_directions(tmp_path / "thrust_dir_flight" / folders[1])
     assert len(d) > 10 and d["error_deg"].notna().all()
+
+
+def test_default_sets_not_run_yet_are_listed_not_read(tmp_path, monkeypatch):
+    _write_store(tmp_path / "ran", {"paper": [LOST, KEPT, LOST, KEPT],
+                                    "oracle": [KEPT] * 4, "no_ftc": [LOST] * 4})
+    tiny = str(CAMPAIGNS / "tiny.yaml")
+    monkeypatch.setattr(td, "SETS", (("grid", tiny, "ran"), ("held-out", tiny, "later")))
+    monkeypatch.setattr(td, "REPO_ROOT", tmp_path)
+    sets, skipped = td.default_sets()
+    assert [s[0] for s in sets] == ["grid"] and [s[0] for s in skipped] == ["held-out"]
+    page = td.write_page(sets, tmp_path / "p.md", new="oracle", ref="paper", do_rerun=False,
+                         plant="paper", skipped=skipped)
+    text = page.read_text()
+    assert "`later`: **not run yet**" in text and "held-out |" not in text

@@ -316,7 +316,7 @@ def _plant_order(plants) -> list[str]:
 def pick_flight(cases: pd.DataFrame, ref: str = REFERENCE, new: str = NEW,
                 plant: str = "realistic", classes: tuple[str, ...] | None = None):  # fmt: skip
     """The case shown: on ``plant``, flyable, lost by ``ref`` and kept by ``new``; the
-    first by (set, fault time, rotor, alpha). None if there is none."""
+    first by (set in the order given, fault time, rotor, alpha). None if there is none."""
     if not len(cases) or f"verdict:{new}" not in cases or f"verdict:{ref}" not in cases:
         return None
     v_ref, v_new = cases[f"verdict:{ref}"], cases[f"verdict:{new}"]
@@ -324,9 +324,11 @@ def pick_flight(cases: pd.DataFrame, ref: str = REFERENCE, new: str = NEW,
           & (v_ref != KEPT) & (v_new == KEPT))  # fmt: skip
     if not ok.any():
         return None
-    pick = cases[ok].assign(_t=cases["t_fault"].astype(float), _r=cases["rotor"].astype(float),
+    order = {name: k for k, name in enumerate(dict.fromkeys(cases["set"]))}
+    pick = cases[ok].assign(_s=cases["set"].map(order), _t=cases["t_fault"].astype(float),
+                            _r=cases["rotor"].astype(float),
                             _a=pd.to_numeric(cases["alpha"], errors="coerce"))
-    return pick.sort_values(["set", "_t", "_r", "_a"], kind="stable").iloc[0]
+    return pick.sort_values(["_s", "_t", "_r", "_a"], kind="stable").iloc[0]
 
 
 def rerun(case, baseline: str, out: Path) -> Path:
@@ -526,11 +528,19 @@ def score_table(scores: pd.DataFrame, new: str, ref: str) -> list[str]:
     return lines
 
 
+def _shown(path) -> str:
+    """A path as the page shows it: relative to the repository when inside it."""
+    p = Path(path).resolve()
+    return p.relative_to(REPO_ROOT).as_posix() if p.is_relative_to(REPO_ROOT) else str(path)
+
+
 def render(scores: pd.DataFrame, rows: pd.DataFrame, sets, flight_text: list[str],
-           figure: str, new: str = NEW, ref: str = REFERENCE) -> str:  # fmt: skip
-    """The text of ``results/thrust_dir.md``."""
+           figure: str, new: str = NEW, ref: str = REFERENCE, skipped=()) -> str:  # fmt: skip
+    """The text of ``results/thrust_dir.md`` (``skipped``: default sets not run yet)."""
     counts = rows.groupby(["_set", "_plant", "baseline"]).size() if len(rows) else {}
-    stores = [f"- {s}: `{c}` -> `{d}`" for s, c, d in sets]
+    stores = [f"- {s}: `{_shown(c)}` -> `{_shown(d)}`" for s, c, d in sets]
+    stores += [f"- {s}: `{_shown(c)}` -> `{_shown(d)}`: **not run yet** (no store)"
+               for s, c, d in skipped]
     have = ", ".join(f"{k[0]} / {k[1]} / {k[2]}: {n}" for k, n in
                      (counts.items() if len(rows) else []))
     parts = [
@@ -595,11 +605,12 @@ def _flight(cases: pd.DataFrame, out: Path, new: str, ref: str, do_rerun: bool, 
 
 def write_page(sets, page: Path, new: str = NEW, ref: str = REFERENCE,
                classes: tuple[str, ...] | None = None, do_rerun: bool = True,
-               flight_out: Path | None = None, plant: str = "realistic") -> Path:  # fmt: skip
+               flight_out: Path | None = None, plant: str = "realistic",
+               skipped=()) -> Path:  # fmt: skip
     """Read the stores of ``sets``, score, write ``page`` and its figure (``.png`` beside
     it), atomically; returns the page. ``plant``: the plant of the heatmaps and the flight;
     the flight's run folders go to ``flight_out`` (default ``thrust_dir_flight/`` beside
-    the page)."""
+    the page); ``skipped``: sets listed as not run yet."""
     page = Path(page)
     rows = load_sets(sets)
     cases = match(rows) if len(rows) else pd.DataFrame()
@@ -608,9 +619,9 @@ def write_page(sets, page: Path, new: str = NEW, ref: str = REFERENCE,
     flight, flight_text = _flight(cases, flight_out or page.parent / "thrust_dir_flight", new,
                                   ref, do_rerun, plant, classes) if len(cases) else (
         None, ["No rows yet."])
-    if len(rows):
-        write_figure(rows, fig_path, flight, plant)
-    text = render(scores, rows, sets, flight_text, fig_path.name, new, ref)
+    if len(rows):  # the heatmaps of the first set (the grid): one cell per rotor and alpha
+        write_figure(rows[rows["_set"] == rows["_set"].iloc[0]], fig_path, flight, plant)
+    text = render(scores, rows, sets, flight_text, fig_path.name, new, ref, skipped)
     return atomic_write_text(page, text)
 
 
@@ -656,6 +667,15 @@ def write_family(path: str | Path) -> Path:
 
 
 # ------------------------------------------------------------------ command line
+def default_sets() -> tuple[list[tuple], list[tuple]]:
+    """(sets, skipped): the :data:`SETS` whose store exists, and those not run yet (the
+    held-out campaigns run only once the controller is frozen). A store named with
+    ``--set`` must exist."""
+    sets = [(n, str(REPO_ROOT / c), str(REPO_ROOT / d)) for n, c, d in SETS]
+    have = [s for s in sets if (Path(s[2]) / "rows.jsonl").is_file()]
+    return have, [s for s in sets if s not in have]
+
+
 def build_parser() -> argparse.ArgumentParser:
     from ..cli import OneLineParser
 
@@ -692,11 +712,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.write_family:
             print(write_family(args.write_family))
             return 0
-        sets = [tuple(s) for s in args.set] if args.set else [
-            (n, str(REPO_ROOT / c), str(REPO_ROOT / d)) for n, c, d in SETS]
+        sets, skipped = ([tuple(s) for s in args.set], []) if args.set else default_sets()
         classes = tuple(c.strip() for c in args.flyable.split(",")) if args.flyable else None
         page = write_page(sets, Path(args.page), args.new, args.reference, classes,
-                          do_rerun=not args.no_rerun, plant=args.plant)
+                          do_rerun=not args.no_rerun, plant=args.plant, skipped=skipped)
     except UserError as exc:
         print(f"error: {printable(str(exc))}", file=sys.stderr)
         return exc.exit_code

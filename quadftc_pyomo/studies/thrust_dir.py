@@ -559,7 +559,10 @@ def render(scores: pd.DataFrame, rows: pd.DataFrame, sets, flight_text: list[str
         f"{ref} does not keep; "
         f"loses none that {ref} keeps; RMS after the fault at most {100 * RMS_TARGET_M:g} cm "
         f"above {ref}'s where both keep control; no more FDI events on the same case. "
-        "*No verdict*: a case without both rows (not run yet, or crashed).", "",
+        "*No verdict*: a case without both rows (not run yet, or crashed). The RMS is each "
+        "row's `rms_after_fault_m`, from the fault to the end of that case's own run (its "
+        "settle time): the two windows of a case may differ (docs/thrust_direction_eval.md).",
+        "",
         *(score_table(scores, new, ref) if len(scores) else ["No matched cases yet."]),
         "", "## Figure", "", f"![verdicts and one flight]({figure})", "",
         "## The flight shown", "", *flight_text, ""]

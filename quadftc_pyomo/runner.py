@@ -266,8 +266,8 @@ def report(result: SimulationResult) -> None:
         b = nmpc[mode]
         if b["n"]:
             print(f"  NMPC {mode}: n = {b['n']}, median {b['median_ms']:.2f} ms, "
-                  f"p95 {b['p95_ms']:.2f} ms, max {b['max_ms']:.2f} ms, "
-                  f"failures {b['solver_failures']}")
+                  f"p95 {b['p95_ms']:.2f} ms, p99 {b['p99_ms']:.2f} ms, "
+                  f"max {b['max_ms']:.2f} ms, failures {b['solver_failures']}")
     failures = sum(b["solver_failures"] or 0 for b in nmpc.values())
     if failures:
         print(f"warning: {failures} NMPC solve(s) failed (IPOPT did not converge or returned "

@@ -67,8 +67,10 @@ def test_run_writes_every_output_file(tmp_path):
     assert set(summary["tracking"]) >= {"rms_m", "max_m"}
     for mode in ("healthy", "fault"):
         assert set(summary["nmpc"][mode]) >= {
-            "n", "mean_ms", "median_ms", "p95_ms", "max_ms", "solver_failures"}
+            "n", "mean_ms", "median_ms", "p95_ms", "p99_ms", "max_ms", "solver_failures"}
     assert summary["nmpc"]["healthy"]["n"] == 30
+    # the report prints the per-solve p99 of summary.json (docs/thrust_direction.md, real time)
+    assert f"p99 {summary['nmpc']['healthy']['p99_ms']:.2f} ms" in res.stdout
     resolved = load_scenario(out / "config.yaml")  # the resolved scenario loads back
     assert resolved.duration == pytest.approx(0.3)
     manifest = json.loads((out / "manifest.json").read_text())

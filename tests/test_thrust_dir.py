@@ -192,3 +192,47 @@ def test_thrust_dir_and_its_oracle_fly_through_a_campaign(tmp_path):
     assert sorted(r["baseline"] for r in rows) == ["thrust_dir", "thrust_dir_oracle"]
     assert all(r["rotor_isolated"] == 3 for r in rows)  # the FDI isolated, or told
     assert all(r["outcome"] == "completed" for r in rows)
+
+
+def _fault_alphas(offset: float) -> tuple[list[float], list[dict]]:
+    """The stuck values alpha that the fault NMPC is given over a short oracle flight with
+    ``alpha_offset``, and the flight's isolation checks (TD8)."""
+    from quadftc_pyomo.loop.simulation import ClosedLoop
+
+    sc = scenario_from_dict({
+        "name": "off", "duration": 0.56, "vehicle": {"physics": "realistic"},
+        "controller": {"kind": "thrust_dir_oracle", "solver": "sqp",
+                       "thrust_dir": {"alpha_offset": offset}},
+        "trajectory": {"kind": "hover", "params": {"position": [0.0, 0.0, 1.0]}},
+        "faults": [{"t": 0.5, "rotor": 3, "alpha": 0.6}]})  # fmt: skip
+    loop = ClosedLoop(sc)
+    att, seen = loop.controller.td_attitude, []
+    inner = att.fault_step
+
+    def spy(rotor, omega_alpha_sq, *args, **kwargs):
+        seen.append(math.sqrt(omega_alpha_sq) / loop.controller.params.Omega_max)
+        return inner(rotor, omega_alpha_sq, *args, **kwargs)
+
+    att.fault_step = spy
+    loop.run()
+    return seen, loop.controller.isolation_checks
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.02, -0.02])
+def test_alpha_offset_reaches_the_fault_nmpc_and_not_the_fdi(offset):
+    seen, checks = _fault_alphas(offset)
+    assert len(seen) > 10  # the fault NMPC ran from the onset on (the oracle's mode)
+    assert np.allclose(seen, 0.6 + offset, atol=1e-9), seen[:3]
+    assert checks[0]["alpha_estimated"] == pytest.approx(0.6, abs=1e-9)  # the mode's own
+
+
+def test_offset_mode_clips_to_the_rotor_range():
+    from quadftc_pyomo.control.modes import Mode
+    from quadftc_pyomo.control.thrust_dir import offset_mode
+
+    m = Mode(2, (0.99 * PARAMS.Omega_max) ** 2)
+    assert offset_mode(m, 0.0, PARAMS.Omega_max) is m
+    assert offset_mode(m, 0.02, PARAMS.Omega_max).Omega_alpha_sq == pytest.approx(
+        PARAMS.Omega_max**2)
+    low = offset_mode(Mode(2, (0.01 * PARAMS.Omega_max) ** 2), -0.02, PARAMS.Omega_max)
+    assert low.rotor == 2 and low.Omega_alpha_sq == 0.0

@@ -65,6 +65,17 @@ def demanded_direction(params: QuadParams, v: np.ndarray, eps_max: float) -> np.
     return h * (top / size) if size > top else h
 
 
+def offset_mode(mode: Mode, offset: float, omega_max: float) -> Mode:
+    """The fault mode the NMPC (TD1)-(TD5) and the speeds (23)-(24) fly with: the isolated
+    stuck value alpha = sqrt(Omega_alpha^2) / Omega_max of (43) plus ``offset``
+    (``controller.thrust_dir.alpha_offset``), clipped to [0, 1]; ``mode`` itself when the
+    offset is 0 (the default: the FDI's estimate as is)."""
+    if offset == 0.0 or not mode.is_fault:
+        return mode
+    alpha = math.sqrt(mode.Omega_alpha_sq) / omega_max + offset
+    return Mode(mode.rotor, (min(max(alpha, 0.0), 1.0) * omega_max) ** 2)
+
+
 def horizontal_axis(eta: np.ndarray) -> tuple[float, float]:
     """The horizontal components of R e_z (2) at ``eta``: n(eta) of (TD3)."""
     phi, theta, psi = (float(a) for a in eta)
@@ -191,7 +202,8 @@ class ThrustDirController(FaultTolerantController):
             att.set_previous_torque(self.attitude.previous_torque)  # torque applied before
         ref = np.array([n_des[0], n_des[1], 0.0])  # eta_ref of the model: n_des (TD2)
         omega = self._rates(meas)
-        cmd = att.step(mode, meas.eta, omega, ref, T, self._predicted_torques(mode),
+        flown = offset_mode(mode, self.td.alpha_offset, self.params.Omega_max)
+        cmd = att.step(flown, meas.eta, omega, ref, T, self._predicted_torques(flown),
                        self._vel_read if att.model_terms else None)  # fmt: skip
         self._speeds_ref = cmd.speeds_ref
         self._n_des = n_des

@@ -329,6 +329,13 @@ class ThrustDirSettings:
         Flag(), source="docs/thrust_direction.md (TD7), measured",
         doc="under fault, a body rate read at the gyro's range is replaced by the one of the "
             "measured angles' change over the period"))
+    alpha_offset: float = field(default=0.0, metadata=key(
+        Number(-1.0, 1.0),
+        doc="added to the isolated stuck value alpha (a fraction of Omega_max) that the fault "
+            "NMPC (TD1) and the speed calculator (23)-(24) use (clipped to [0, 1]); the FDI's "
+            "estimate (43) and the detection events are not changed: a robustness knob "
+            "(docs/thrust_direction.md, \"Robustness\")",
+        source="0: the FDI's estimate as is"))
 
     def nmpc(self, dt_plant: float, cost_reading: str) -> NMPCSettings:
         """The fault NMPC's settings: horizon, weights, step ``period_steps * dt_plant`` of

@@ -18,8 +18,10 @@ writes two sections of docs/thrust_direction.md between their markers (:data:`MA
   against the paper's on the same flight.
 
 The paper's scheme has no knob for its estimate: under an alpha offset its row is its
-flight as given (the one the offset flight is compared with). The runs are sequential
-(one process): about 25 flights of 10-20 s each.
+flight as given (the one the offset flight is compared with; :data:`PAPER_FLIGHT`). Each
+``thrust_dir`` flight as given is timed :data:`TIMING_REPEATS` times. The runs are
+sequential (one process): 36 flights of 3-20 s each, about 6 minutes on a loaded 2-core
+machine.
 """
 
 from __future__ import annotations
@@ -117,14 +119,42 @@ def _noise(sc: Scenario) -> Scenario:
                    rates=replace(sc.rates, fdi_hz=NOISE_FDI_HZ))  # fmt: skip
 
 
+LONG_HORIZON = 20
+"""Fault NMPC horizon of the diagnostic lag row (40 ms at 500 Hz, longer than the 30 ms
+lag; docs/real_motors.md: a lag-aware horizon shorter than tau_m diverges). Not the frozen
+default (10): a diagnostic of the lag row, not a setting."""
+
+LAG_NAME = f"lag {1e3 * LAG_TAU_S:.0f} ms"
+DIAGNOSTIC = f"{LAG_NAME}, horizon {LONG_HORIZON} (diagnostic, not the default)"
+
+
+def _lag_long_horizon(sc: Scenario) -> Scenario:
+    """:func:`_lag` with the thrust-direction fault NMPC's horizon :data:`LONG_HORIZON`."""
+    sc = _lag(sc)
+    if sc.controller.kind == "paper":
+        return sc
+    return _with_controller(sc, thrust_dir=replace(sc.controller.thrust_dir,
+                                                   horizon=LONG_HORIZON))  # fmt: skip
+
+
 PERTURBATIONS: dict[str, Callable[[Scenario], Scenario]] = {
     "none": lambda sc: sc,
     f"alpha +{ALPHA_OFFSET}": _alpha(+ALPHA_OFFSET),
     f"alpha -{ALPHA_OFFSET}": _alpha(-ALPHA_OFFSET),
-    f"lag {1e3 * LAG_TAU_S:.0f} ms": _lag,
+    LAG_NAME: _lag,
     "sensor noise": _noise,
+    DIAGNOSTIC: _lag_long_horizon,
 }
-"""Name -> the scenario under it (the issue's item 4)."""
+"""Name -> the scenario under it (the issue's item 4, then the diagnostic lag row)."""
+
+PAPER_FLIGHT = {f"alpha +{ALPHA_OFFSET}": "none", f"alpha -{ALPHA_OFFSET}": "none",
+                DIAGNOSTIC: LAG_NAME}  # fmt: skip
+"""Perturbation -> the paper's flight its thrust_dir flight is compared with, where the
+perturbation has no meaning for the paper's scheme (no estimate offset, no fault horizon
+of its own)."""
+
+TIMING_REPEATS = 3
+"""Flights of each ``thrust_dir`` flight as given timed (the load varies between them)."""
 
 
 def flight_scenario(flight: str, controller: str, perturbation: str) -> Scenario:
@@ -174,18 +204,51 @@ def over_period_share(log: pd.DataFrame, period_ms: float) -> float:
     return float(np.mean(ms > period_ms)) if ms.size else math.nan
 
 
+def cpu_stats(cpu_ms: list[float]) -> dict:
+    """Median, p95, p99 and max of the thread CPU times [ms] of the fault steps."""
+    if not cpu_ms:
+        return {f"cpu_{k}": math.nan for k in ("median_ms", "p95_ms", "p99_ms", "max_ms")}
+    ms = np.asarray(cpu_ms, dtype=float)
+    return {"cpu_median_ms": float(np.median(ms)), "cpu_p95_ms": float(np.percentile(ms, 95)),
+            "cpu_p99_ms": float(np.percentile(ms, 99)), "cpu_max_ms": float(ms.max())}
+
+
+def _fly_timed(sc: Scenario) -> tuple[object, list[float]]:
+    """Fly ``sc`` (a ``thrust_dir`` scenario), noting the thread CPU time of each call of
+    its fault attitude step (the NMPC (TD5) and the speeds (23)-(24)): the time this
+    process computed, without the time the machine gave to the other processes."""
+    import time
+
+    from ..loop.simulation import ClosedLoop, raise_if_interrupted
+
+    loop = ClosedLoop(sc)
+    att, cpu_ms = loop.controller.td_attitude, []
+    inner = att.step
+
+    def timed(*args, **kwargs):
+        t0 = time.thread_time()
+        out = inner(*args, **kwargs)
+        cpu_ms.append(1e3 * (time.thread_time() - t0))
+        return out
+
+    att.step = timed
+    return raise_if_interrupted(loop.run()), cpu_ms
+
+
 def fly(flight: str, controller: str, perturbation: str) -> tuple[dict, dict | None]:
     """One run: its robustness row and, for ``thrust_dir`` as given, its timing row."""
     from ..runner import run
 
     sc = flight_scenario(flight, controller, perturbation)
-    res = run(sc, solver=SOLVER, figures=False)
-    row = {"flight": flight, "controller": controller, "perturbation": perturbation,
-           **robustness_row(res)}  # fmt: skip
     timing = None
     if controller == "thrust_dir" and perturbation == "none":
-        timing = {"flight": flight, **timing_row(res.summary, sc)}
+        res, cpu_ms = _fly_timed(sc)
+        timing = {"flight": flight, **timing_row(res.summary, sc), **cpu_stats(cpu_ms)}
         timing["over_period"] = over_period_share(res.log, timing["period_ms"])
+    else:
+        res = run(sc, solver=SOLVER, figures=False)
+    row = {"flight": flight, "controller": controller, "perturbation": perturbation,
+           **robustness_row(res)}  # fmt: skip
     print(f"{flight} {controller} {perturbation}: {row['verdict']}, "
           f"RMS {100 * row['rms_after_fault_m']:.1f} cm, "
           f"{row['events_after_isolation']} events after isolation", flush=True)
@@ -223,6 +286,7 @@ def timing_section(timings: list[dict], refs: list[dict], machine: str) -> str:
     """The "Real time" section: the fault NMPC's per-solve times against its period and
     as ratios to the reference's healthy median of the same session."""
     unit = float(np.mean([r["median_ms"] for r in refs]))
+    unit99 = float(np.mean([r["p99_ms"] for r in refs]))
     lines = [MARKS["timing"][0], "", "## Real time", "",
              f"Machine: {machine}; loaded by two other processes (two long campaigns on "
              "its 2 cores) during the measurement: the times below are a loaded machine's.",
@@ -238,16 +302,26 @@ def timing_section(timings: list[dict], refs: list[dict], machine: str) -> str:
     lines += ["", "The fault NMPC (TD5) of `thrust_dir` in the closed loop of each flight "
               "(SQP path, N = 10): per-solve times (update, solve and load of one step: "
               "`log.csv` `nmpc_ms` of the rows under fault, the `nmpc.fault` block of "
-              "`summary.json`) in ms, `x ref` the ratio to the reference's healthy median "
-              f"({unit:.3f} ms, mean of the two), `> period` the share of solves longer "
-              "than the period:", "",
-              "| flight | n | period | median | p95 | p99 | max | p99 / period | p99 x ref "
-              "| > period |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "`summary.json`) in ms; `/ ref` the ratio to the reference's healthy figure of the "
+              f"same statistic (median {unit:.3f} ms, p99 {unit99:.3f} ms: the means of the "
+              "two), `> period` the share of solves longer than the period:", "",
+              "| flight | n | period | median | p95 | p99 | max | p99 / period "
+              "| median / ref | p99 / ref | > period |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for t in timings:
         lines.append(f"| {t['flight']} | {t['n']} | {_ms(t['period_ms'])} | "
                      f"{_ms(t['median_ms'])} | {_ms(t['p95_ms'])} | {_ms(t['p99_ms'])} | "
                      f"{_ms(t['max_ms'])} | {t['p99_ms'] / t['period_ms']:.1f} | "
-                     f"{t['p99_ms'] / unit:.0f} | {100 * t['over_period']:.1f} % |")
+                     f"{t['median_ms'] / unit:.1f} | {t['p99_ms'] / unit99:.1f} | "
+                     f"{100 * t['over_period']:.1f} % |")
+    lines += ["", "The same steps' thread CPU time (`time.thread_time` around each call of "
+              "the fault attitude step: the NMPC and the speeds (23)-(24), so a bound on the "
+              "NMPC's own; the time the machine gave to the other processes is not in it) in "
+              "ms:", "", "| flight | median | p95 | p99 | max | p99 / period |",
+              "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    lines += [f"| {t['flight']} | {_ms(t['cpu_median_ms'])} | {_ms(t['cpu_p95_ms'])} | "
+              f"{_ms(t['cpu_p99_ms'])} | {_ms(t['cpu_max_ms'])} | "
+              f"{t['cpu_p99_ms'] / t['period_ms']:.1f} |" for t in timings]  # fmt: skip
     lines += ["", verdict_text(timings), "", MARKS["timing"][1]]
     return "\n".join(lines)
 
@@ -258,10 +332,13 @@ def verdict_text(timings: list[dict]) -> str:
     if not over:
         return "**p99 within the period** on every flight (the issue's item 5, met here)."
     worst = max(over, key=lambda t: t["p99_ms"] / t["period_ms"])
+    cpu_over = [t["flight"] for t in timings if t.get("cpu_p99_ms", math.nan) > t["period_ms"]]
+    cpu = (f"the CPU-time p99 is over the period too on {', '.join(cpu_over)}"
+           if cpu_over else "the CPU-time p99 is within the period on every flight")
     return (f"**p99 not within the period** on {len(over)} of {len(timings)} flights: up to "
             f"{worst['p99_ms'] / worst['period_ms']:.1f} times it ({worst['flight']}: "
             f"{_ms(worst['p99_ms'])} ms against {_ms(worst['period_ms'])} ms). The issue's "
-            "item 5 is not met on this (loaded) machine; the medians are within the period.")
+            f"item 5 is not met on this (loaded) machine; {cpu}.")
 
 
 def _verdict(r) -> str:
@@ -277,12 +354,14 @@ def robustness_section(rows: pd.DataFrame) -> str:
              f"`alpha +-{ALPHA_OFFSET}`: `controller.thrust_dir.alpha_offset`, the stuck "
              "value the fault NMPC and the speeds (23)-(24) fly with off the FDI's "
              "estimate (the paper's scheme has no such knob: its row is its flight as "
-             f"given); `lag {1e3 * LAG_TAU_S:.0f} ms`: `vehicle.tau_m: {LAG_TAU_S}`, "
+             f"given); `{LAG_NAME}`: `vehicle.tau_m: {LAG_TAU_S}`, "
              "`controller.rotor_model: lag` assuming it, healthy N_p = 10 (docs/real_motors.md);"
              " `sensor noise`: docs/sensors.md's typical values (`noise`: "
              + ", ".join(f"`{k}: {v}`" for k, v in SENSOR_NOISE.items())
              + f"), the gyro's range kept, `rates.fdi_hz: {NOISE_FDI_HZ:.0f}` as "
-             "scenarios/noisy_gyro.yaml. Verdict `lost`: max position error > 1 m or tilt "
+             f"scenarios/noisy_gyro.yaml; `{DIAGNOSTIC}`: the lag row with "
+             f"`controller.thrust_dir.horizon: {LONG_HORIZON}` (the paper's row: its lag "
+             "row). Verdict `lost`: max position error > 1 m or tilt "
              "> 60 deg at or after the fault; RMS from the fault to the end; events: the "
              "FDI's detection events after the first one at or after the fault "
              "(re-estimates and switches); `extra`: thrust_dir's minus the paper's on the "
@@ -299,8 +378,25 @@ def robustness_section(rows: pd.DataFrame) -> str:
                      f"{p.events_after_isolation} | {_verdict(t)} | "
                      f"{100 * t.rms_after_fault_m:.1f} | {t.events_after_isolation} | "
                      f"{extra:+d} | {t.fallbacks} |")
-    lines += ["", MARKS["robustness"][1]]
+    lines += ["", robustness_text(rows), "", MARKS["robustness"][1]]
     return "\n".join(lines)
+
+
+def robustness_text(rows: pd.DataFrame) -> str:
+    """Over the issue's perturbations (the diagnostic row apart): the flights each scheme
+    keeps, and where ``thrust_dir`` has more events after isolation than the paper's."""
+    item = rows[(rows.perturbation != "none") & (rows.perturbation != DIAGNOSTIC)]
+    kept = {c: item[(item.controller == c) & (item.verdict == "kept")] for c in CONTROLLERS}
+    n = int((item.controller == "thrust_dir").sum())
+    extra = []
+    for (flight, pert), g in item.groupby(["flight", "perturbation"], sort=False):
+        ev = g.set_index("controller")["events_after_isolation"]
+        if ev["thrust_dir"] > ev["paper"]:
+            extra.append(f"{flight} {pert} ({int(ev['thrust_dir'])} against {int(ev['paper'])})")
+    return (f"Under the issue's perturbations `thrust_dir` keeps {len(kept['thrust_dir'])} of "
+            f"{n} flights, the paper's scheme {len(kept['paper'])}. More events after "
+            "isolation than the paper's on the same flight: "
+            + ("; ".join(extra) if extra else "none") + ".")
 
 
 def write_sections(doc: Path, timing: str, robustness: str) -> None:
@@ -330,16 +426,18 @@ def study() -> tuple[pd.DataFrame, list[dict], list[dict]]:
     for flight in FLIGHTS:
         for pert in PERTURBATIONS:
             for ctl in CONTROLLERS:
-                if ctl == "paper" and pert.startswith("alpha"):
+                if ctl == "paper" and pert in PAPER_FLIGHT:
                     rows.append({**next(r for r in rows if r["flight"] == flight
                                         and r["controller"] == "paper"
-                                        and r["perturbation"] == "none"),
+                                        and r["perturbation"] == PAPER_FLIGHT[pert]),
                                  "perturbation": pert})  # fmt: skip
                     continue
                 row, timing = fly(flight, ctl, pert)
                 rows.append(row)
                 if timing is not None:
                     timings.append(timing)
+        for k in range(2, TIMING_REPEATS + 1):  # the same flight timed again
+            timings.append({**fly(flight, "thrust_dir", "none")[1], "flight": f"{flight} #{k}"})
     refs.append(reference_run("after"))
     return pd.DataFrame(rows), timings, refs
 

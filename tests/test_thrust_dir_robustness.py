@@ -108,3 +108,10 @@ def test_the_robustness_summary_counts_kept_flights_and_names_extra_events():
     text = tdr.robustness_text(rows)
     assert "keeps 1 of 2 flights, the paper's scheme 0" in text  # "none" is not counted
     assert "r1a03 sensor noise (4 against 1)" in text and "lag" not in text
+
+
+def test_a_page_without_the_markers_is_refused(tmp_path):
+    doc = tmp_path / "page.md"
+    doc.write_text("# page\n" + tdr.MARKS["timing"][0] + "\n")
+    with pytest.raises(RuntimeError, match="timing"):
+        tdr.write_sections(doc, "t", "r")

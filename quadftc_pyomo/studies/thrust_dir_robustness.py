@@ -41,7 +41,6 @@ import numpy as np
 import pandas as pd
 
 from ..atomic import REPO_ROOT, atomic_write_text
-from ..docgen.write import replace_between
 from ..spec.config import Scenario
 from ..spec.scenario import load_scenario
 from .campaign.metrics import loss_of_control
@@ -399,11 +398,20 @@ def robustness_text(rows: pd.DataFrame) -> str:
             + ("; ".join(extra) if extra else "none") + ".")
 
 
+def _put_section(text: str, name: str, section: str) -> str:
+    """``text`` with its section ``name`` (from its begin marker to its end marker, both
+    included; ``section`` carries them) replaced; RuntimeError if a marker is missing."""
+    begin, end = MARKS[name]
+    start, stop = text.find(begin), text.find(end)
+    if start < 0 or stop < start:
+        raise RuntimeError(f"the page has lost the markers of its {name} section")
+    return text[:start] + section + text[stop + len(end):]
+
+
 def write_sections(doc: Path, timing: str, robustness: str) -> None:
     """Put both sections into ``doc`` between their markers."""
     text = doc.read_text(encoding="utf-8")
-    text = replace_between(text, *MARKS["timing"], timing, f"{doc} (real time)")
-    text = replace_between(text, *MARKS["robustness"], robustness, f"{doc} (robustness)")
+    text = _put_section(_put_section(text, "timing", timing), "robustness", robustness)
     atomic_write_text(doc, text)
 
 

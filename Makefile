@@ -7,7 +7,7 @@ BENCH_STAMP := $(VENV)/.installed-bench
 EXTRAS_STAMP := $(VENV)/.installed-extras
 PYTEST_ARGS ?=
 
-.PHONY: all venv test test-extras test-all lint reproduce figures claims timings loop-outside diagnose validate docs campaign thrust-dir clean help
+.PHONY: all venv test test-extras test-all lint reproduce figures claims timings loop-outside diagnose validate docs campaign thrust-dir thrust-dir-robustness clean help
 
 help:
 	@echo "make reproduce  - run the paper's scenario and regenerate results/ (figures, claims.md)"
@@ -22,6 +22,7 @@ help:
 	@echo "make real-motors - rotor-lag study (results/real_motors.md, ~3 min on 2 cores)"
 	@echo "make campaign   - fault campaigns stuck_grid.yaml and stuck_grid_plants.yaml (results/campaigns/)"
 	@echo "make thrust-dir - score the thrust-direction FTC: its campaigns (resumed), then results/thrust_dir.{md,png}"
+	@echo "make thrust-dir-robustness - real time and robustness of thrust_dir on the issue's 3 flights (docs/thrust_direction.md; ~6 min, 1 core)"
 	@echo "make sweeps     - where the claims hold: family and open choices, FDI ROC (results/sweeps/, results/fdi_roc.*; ~20 min)"
 	@echo "make mutants    - mutation testing, writes results/mutation.md (84 min from scratch; not for CI)"
 
@@ -98,6 +99,10 @@ thrust-dir: $(STAMP)
 		s=$$?; [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
 	done
 	$(PY) -m quadftc_pyomo.studies.thrust_dir
+
+# real time and robustness of thrust_dir on its three flights: writes two sections of docs/thrust_direction.md
+thrust-dir-robustness: $(STAMP)
+	$(PY) -m quadftc_pyomo.studies.thrust_dir_robustness
 
 # docs/claims.md: campaigns resume; make reproduce reads results/sweeps/holds.json
 .PHONY: sweeps

@@ -1,4 +1,4 @@
-"""The thrust-direction fault controller (issue 23, docs/thrust_direction.md).
+"""The thrust-direction fault controller (docs/thrust_direction.md).
 
 (a) from a spinning state its fault NMPC predicts the yaw advancing by about r dt per
 step and turns the body-frame tilt with it, where the paper's fault NMPC (references at

@@ -1,4 +1,4 @@
-"""The thrust-direction fault controller (issue 23; docs/thrust_direction.md).
+"""The thrust-direction fault controller (docs/thrust_direction.md).
 
 :class:`ThrustDirController` is the paper's :class:`~.ftc.FaultTolerantController` with
 the same healthy mode, FDI and mode switch, and another law after isolation of a stuck

@@ -1,4 +1,4 @@
-"""Real time and robustness of the thrust-direction fault controller (issue 23, items 4-5).
+"""Real time and robustness of the thrust-direction fault controller (docs/thrust_direction.md).
 
 ``python -m quadftc_pyomo.studies.thrust_dir_robustness [--doc PATH] [--csv PATH]``
 flies the issue's three flights (``scenarios/extensions/thrust_dir_*.yaml``, the SQP path)

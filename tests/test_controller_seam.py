@@ -59,9 +59,13 @@ def test_the_registry_names_are_the_schema_choices_and_the_campaign_baselines():
     assert baseline_keys("no_ftc") == {"fdi.mode": "observe"}
     assert baseline_keys(PD) == {"controller.kind": PD}
     base = scenario_to_dict(scenario_from_dict({"name": "b", "duration": 1.0}))
+    # the thrust-direction baselines are new: they write controller.kind
+    assert baseline_keys("thrust_dir") == {"controller.kind": "thrust_dir"}
     for name in CONTROLLERS:
         d = json.loads(json.dumps(base))
-        d["fdi"]["mode"] = CONTROLLERS[name].keys["fdi.mode"]
+        for dotted, value in CONTROLLERS[name].keys.items():
+            section, key = dotted.split(".")
+            d[section][key] = value
         assert baseline_of(d) == name
     d["controller"]["kind"] = PD
     assert baseline_of(d) == PD
@@ -133,7 +137,8 @@ def test_the_grading_reads_the_controller_s_fallback_column():
                               "finish, inform_fault, log_fields"),
     (f"{SUPPORT}:LacksLoopColumns", "log_columns must contain every column the loop fills"),
     (f"{SUPPORT}:NoTimes", "lacks times of the Controller protocol"),
-    ("pd controller", "must be one of paper, no_ftc, oracle or an import path"),
+    ("pd controller", "must be one of paper, no_ftc, oracle, thrust_dir, thrust_dir_oracle or "
+                      "an import path"),
     ("tests.support.exiting_controller:C", "importing module 'tests.support.exiting_controller' "
                                            "failed: SystemExit: 3"),
     (f"{SUPPORT}:RaisesInBuild", "RaisesInBuild.from_scenario failed: RuntimeError: no motors"),

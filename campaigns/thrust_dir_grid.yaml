@@ -13,17 +13,19 @@ base:
   name: thrust_dir_grid
   duration: 5.1               # [s] replaced per case: fault time + settle.max_after_fault_s
   trajectory: {kind: paper}   # docs/trajectory.md: x, y moving until 2.2 s, z until 3.4 s
+  controller: {solver: sqp}   # the path made for its 500 Hz fault mode (docs/thrust_direction.md);
+                              # the paper/oracle/no_ftc rows of stuck_grid_plants are IPOPT's
 duration_after_fault: 1.5     # [s] as stuck_grid_plants: the same window rule on both sides
 settle:                       # loop/settle.py: as stuck_grid_plants
   tol: 0.02
   over_s: 1.0
   max_after_fault_s: 8.0
 timeout_s: 900                # [s] a case that hangs is stopped and recorded as failed
-axes:
+axes:                         # outermost first: the cases run in this order, so a store cut
+  plant:                      # short holds whole blocks, the realistic plant's new FTC first
+    realistic: {vehicle.physics: realistic}   # rotor drag, induced inflow, rotor gyro, BMI088 range
+    paper: {}                             # the paper's model: no drag, exact gyro
+  baseline: [thrust_dir, thrust_dir_oracle]
   rotor: [1, 2, 3, 4]
   alpha: {start: 0.0, stop: 1.0, step: 0.05}
   fault_time: [1.1, 2.5, 3.6]
-  baseline: [thrust_dir, thrust_dir_oracle]
-  plant:
-    paper: {}                             # the paper's model: no drag, exact gyro
-    realistic: {vehicle.physics: realistic}   # rotor drag, induced inflow, rotor gyro, BMI088 range

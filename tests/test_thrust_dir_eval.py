@@ -254,6 +254,7 @@ def test_grid_file_is_stuck_grid_plants_with_the_new_baselines():
     assert grid["axes"] == ref["axes"]
     for key in ("duration_after_fault", "settle"):
         assert grid[key] == ref[key]
+    assert grid["base"].pop("controller") == {"solver": "sqp"}  # the new FTC's real-time path
     assert {k: v for k, v in grid["base"].items() if k != "name"} == \
         {k: v for k, v in ref["base"].items() if k != "name"}
 

@@ -16,16 +16,17 @@ base:
   name: thrust_dir_heldout
   duration: 5.1               # [s] replaced per case: fault time + settle.max_after_fault_s
   trajectory: {kind: paper}
+  controller: {solver: sqp}   # both baselines on the SQP path (the new FTC's 500 Hz fault mode)
 duration_after_fault: 1.5     # [s] as stuck_grid_plants
 settle:
   tol: 0.02
   over_s: 1.0
   max_after_fault_s: 8.0
 timeout_s: 900
-axes:
+axes:                         # outermost first; the pair of baselines innermost, so a store
+  plant:                      # cut short holds whole pairs
+    realistic: {vehicle.physics: realistic}   # a one-value axis: the rows carry case.plant
   rotor: [1, 2, 3, 4]
   alpha: {start: 0.025, stop: 0.975, step: 0.05}
   fault_time: [1.1, 2.5, 3.6]
   baseline: [paper, thrust_dir]
-  plant:
-    realistic: {vehicle.physics: realistic}   # a one-value axis: the rows carry case.plant

@@ -159,6 +159,35 @@ def test_the_shortest_window_and_the_fault_time_are_kept():
     assert 2.0 < _feed(T, e, under, tol=0.01) <= 3.0 + 1e-9  # halved: later, still settles
 
 
+def test_the_change_is_relative_to_the_last_windows_mean():
+    # a step of the yaw rate by 2.02 % at 1 s: at 2 s the means are 1020.2 and 1000 rad/s,
+    # their change 20.2 is within 2 % of the last (20.404), not of the one before (20.0)
+    e = np.full_like(T, 0.1)
+    r = 1000.0 * np.where(T < 1.0 - 1e-9, 1.0, 1.0202)
+    assert _feed(T, e, r, tol=0.02) == pytest.approx(2.0, abs=1e-6)
+    assert not st._changed(1020.2, 1000.0, 0.02, 0.0) and st._changed(1000.0, 1020.2, 0.02, 0.0)
+
+
+def test_the_checks_start_two_windows_after_the_fault_when_after_fault_s_is_shorter():
+    # checks every 0.1 s from t_fault + max(after_fault_s, 2 over_s): a rule checked from
+    # t_fault + after_fault_s on would first find two windows at 3.05 s, not at 3.0 s
+    e, r = np.full_like(T, 0.1), np.full_like(T, 5.0)  # settled from the start
+    assert _feed(T, e, r, t_fault=1.0, after=0.05) == pytest.approx(3.0, abs=1e-6)
+    assert _feed(T, e, r, t_fault=1.0, after=0.0, over=0.5) == pytest.approx(2.0, abs=1e-6)
+
+
+def test_the_settled_yaw_rate_is_the_mean_over_the_last_window_only():
+    mon = st.SettleMonitor(0.02, 0.5, t_fault=1.0, after_fault_s=10.0)  # never checks here
+    t = _times(201, t0=1.0)  # 1 s .. 3 s
+    for ti in t:
+        assert not mon.observe(float(ti), 0.1, 10.0 * (ti - 1.0))  # spin-up at 10 rad/s^2
+    last = t > t[-1] - 0.5 + 1e-9  # (2.5 s, 3 s]: 50 samples, mean rate 17.55 rad/s
+    assert last.sum() == 50
+    assert mon.yaw_rate() == pytest.approx(np.mean(10.0 * (t[last] - 1.0)), rel=1e-12)
+    assert mon.yaw_rate() == pytest.approx(17.55, abs=1e-9)
+    assert st.SettleMonitor(0.02, 0.5, 1.0, 1.0).yaw_rate() is None  # nothing observed
+
+
 def test_loss_of_control_settles_the_monitor_at_once():
     mon = st.SettleMonitor(0.02, 1.0, t_fault=1.0, after_fault_s=1.5)
     assert not mon.observe(0.5, 5.0, 0.0, lost=True)  # before the fault: ignored

@@ -121,6 +121,26 @@ def test_a_recheck_fails_on_a_changed_verdict_or_an_rms_beyond_1_percent():
     assert not Recheck("h", "half tol", "d", "control kept", "unsettled", 0.1, 0.1).ok
     assert Recheck("h", "half tol", "d", "unsettled", "unsettled", 0.1, 0.5).ok  # RMS: step only
     assert "BAD" in Recheck("h", "half tol", "d", "a", "b", None, None).line()
+    # a half-step re-run without an RMS (a crash, a run with no step after the fault) has
+    # nothing to compare: it is not a pass
+    for rms, again in ((0.1, None), (None, 0.1), (0.0, 0.0)):
+        r = Recheck("h", "half step", "d", "control kept", "control kept", rms, again)
+        assert r.rms_change is None and not r.ok and r.line().startswith("BAD")
+
+
+def test_the_worst_spin_rows_are_the_fastest_spinning_ones_that_ran():
+    import pandas as pd
+
+    from quadftc_pyomo.studies.campaign.checks import worst_spin
+
+    rows = pd.DataFrame({"hash": ["a", "b", "c", "d", "e"],
+                         "outcome": ["completed", "completed", "error", "diverged", "completed"],
+                         "yaw_rate_settled_rad_s": [12.0, -80.0, 500.0, None, 3.0],
+                         "max_yaw_rate_rad_s": [20.0, 90.0, 600.0, 150.0, 4.0]})  # fmt: skip
+    # |settled| rate first, else the largest; the error row is left out
+    assert worst_spin(rows, 2) == ["d", "b"]
+    assert worst_spin(rows, 10) == ["d", "b", "a", "e"]
+    assert worst_spin(rows, 0) == [] and worst_spin(rows.iloc[:0], 3) == []
 
 
 def test_the_checks_command_refuses_a_campaign_without_a_settle_rule(tmp_path, capsys):

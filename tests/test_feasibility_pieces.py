@@ -41,6 +41,45 @@ def test_a_waypoint_leg_of_8_ms_is_refused():
                 {"t": 0.503, "position": [0, 0, 1]}, {"t": 0.511, "position": [0.5, 0, 1]}]}}})
 
 
+def test_a_last_waypoint_leg_of_8_ms_is_refused_too():
+    # the short leg after a slow one, and the slow one alone is flyable: every leg is sampled
+    slow = [{"t": 0.5, "position": [0, 0, 1]}, {"t": 1.503, "position": [0.1, 0, 1]}]
+    scenario_from_dict({"name": "s", "duration": 2.0, "trajectory": {
+        "kind": "waypoints", "params": {"points": slow}}})
+    with pytest.raises(ScenarioError, match="trajectory: not flyable"):
+        scenario_from_dict({"name": "s", "duration": 2.0, "trajectory": {
+            "kind": "waypoints", "params": {"points": [
+                *slow, {"t": 1.511, "position": [0.6, 0, 1]}]}}})
+    legs = make_trajectory(TrajectorySettings("waypoints", {"points": [
+        *slow, {"t": 1.511, "position": [0.6, 0, 1]}]}), 2.0).pieces
+    assert [(a, b) for a, b, _ in legs] == [(0.5, 1.503), (1.503, 1.511)]
+
+
+def test_the_body_rates_of_the_demand_invert_the_euler_rates_of_the_physics_source():
+    # (3a) inverted by the feasibility demand: omega from eta and eta', omega' from eta''
+    from quadftc_pyomo.physics.dynamics import NUMPY, euler_rates
+
+    rng = np.random.default_rng(3)
+    eta = rng.uniform(-0.6, 0.6, (50, 3))
+    omega = rng.uniform(-3.0, 3.0, (50, 3))
+    deta = np.column_stack(euler_rates(NUMPY, eta.T, omega.T))
+    w, _ = F._body_rates(eta, deta, np.zeros_like(eta))
+    np.testing.assert_allclose(w, omega, rtol=1e-12, atol=1e-12)
+    # omega' is the time derivative of omega along a path eta(t) (central differences)
+    h, ts = 1e-5, np.linspace(0.0, 1.0, 7)
+
+    def path(t):
+        t = np.asarray(t)[:, None]
+        return np.hstack([0.4 * np.sin(2 * t), 0.3 * np.cos(3 * t), 0.5 * t**2]), \
+            np.hstack([0.8 * np.cos(2 * t), -0.9 * np.sin(3 * t), t]), \
+            np.hstack([-1.6 * np.sin(2 * t), -2.7 * np.cos(3 * t), np.ones_like(t)])
+
+    _, dw = F._body_rates(*path(ts))
+    wp, _ = F._body_rates(*path(ts + h))
+    wm, _ = F._body_rates(*path(ts - h))
+    np.testing.assert_allclose(dw, (wp - wm) / (2 * h), atol=1e-6)
+
+
 def test_a_campaign_trajectory_axis_is_checked_per_case_before_any_case_runs():
     c = campaign_from_dict({"name": "t", "base": {"name": "t", "duration": 2.0},
                             "axes": {"trajectory": {"slow": _steps(("x", 0.5, 1.5, 0.5)),

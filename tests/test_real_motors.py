@@ -166,6 +166,23 @@ def test_lag_fault_model_compiles_and_guess_is_consistent():
     assert worst < 1e-12
 
 
+def test_the_lag_solver_turns_towards_the_reference_from_the_actual_torques_it_is_given():
+    from quadftc_pyomo.control.nmpc.lag import lag_solver
+    from quadftc_pyomo.spec.config import IpoptSettings
+
+    s = lag_solver("persistent", P, healthy_nmpc_defaults(), IpoptSettings(), "healthy", 0.05)
+    z, T = np.zeros(3), P.m * P.g
+    roll = np.array([0.1, 0.0, 0.0])
+    up = s.solve(z, z, roll, T, z, 0.0, u_act0=z)  # level, asked to roll right
+    back = s.solve(roll, z, z, T, z, 0.0, u_act0=z)  # rolled, asked to level
+    assert up.converged and back.converged
+    assert up.u[0] > 0.05 and back.u[0] < -0.05  # towards eta_ref, not away from it
+    np.testing.assert_allclose(up.u, -back.u, atol=1e-6)
+    # the torque already under way (u_act0) changes what is asked for next
+    ahead = s.solve(z, z, roll, T, z, 0.0, u_act0=np.array([0.5, 0.0, 0.0]))
+    assert ahead.converged and abs(ahead.u[0] - up.u[0]) > 0.05
+
+
 # ------------------------------------------------------------------ predictor and FDI
 def test_predictor_holds_the_stuck_rotor_and_tracks_rate():
     pr = RotorPredictor(RotorModel("lag", 0.05), P.Omega_max, 1e-3, np.full(4, 15000.0))
@@ -176,6 +193,21 @@ def test_predictor_holds_the_stuck_rotor_and_tracks_rate():
     pr.hold(2, 12000.0)
     pr.advance(np.array([18000.0, 12000.0, 18000.0, 18000.0]))
     assert pr.speeds[1] == 12000.0
+
+
+def test_hold_sets_the_named_rotor_at_once_and_only_it():
+    speeds0 = np.array([15000.0, 16000.0, 17000.0, 18000.0])
+    for rotor in (1, 2, 3, 4):  # 1-based, every one
+        pr = RotorPredictor(RotorModel("lag", 0.05), P.Omega_max, 1e-3, speeds0)
+        pr.hold(rotor, 9000.0)
+        want = speeds0.copy()
+        want[rotor - 1] = 9000.0
+        np.testing.assert_array_equal(pr.speeds, want)  # before any advance
+        assert pr.stuck == rotor
+    pr.hold(4, 2.0 * P.Omega_max)  # clipped to the rotor's range
+    assert pr.speeds[3] == P.Omega_max
+    pr.hold(None)
+    assert pr.stuck is None and pr.speeds[3] == P.Omega_max  # released, speed kept
 
 
 def test_lag_fdi_margin_zero_at_rest_and_follows_the_rate():

@@ -33,6 +33,10 @@ def test_schedule_runs_each_block_on_its_own_integer_period():
     assert sum(map(sch.attitude_due, n)) == 100 and sch.attitude_due(0)
     assert sum(map(sch.position_due, n)) == 10 and not sch.position_due(50)
     assert sum(map(sch.fdi_due, n)) == 499 and not sch.fdi_due(0) and sch.fdi_due(2)
+    # each block at the first step of its period, from step 0 on (the attitude loop at 0
+    # flies the position loop's command of that step)
+    assert [k for k in n if sch.position_due(k)] == list(range(0, 1000, 100))
+    assert [k for k in n if sch.attitude_due(k)] == list(range(0, 1000, 10))
     with pytest.raises(ValueError, match="not a multiple"):
         Schedule.from_rates(Rates(plant_hz=1000.0, attitude_hz=300.0))
 

@@ -78,6 +78,20 @@ def test_a_pure_translation_gives_a_force_opposing_the_in_plane_velocity(psi):
     assert tau == pytest.approx((0.0, 0.0, 0.0), abs=1e-18)  # equal speeds: no torque
 
 
+def test_the_plants_drag_follows_its_velocity_and_not_where_it_is():
+    # one RK4 step of the plant with rotor drag, level at a yaw of 0.8 rad, hover speeds:
+    # the in-plane velocity decays as exp(-k_d sum Omega_i h / m) at the origin and 5 m away
+    drag = replace(P, terms=(RotorDrag(),))
+    speeds = np.full(4, P.Omega_hover)
+    v0, h = np.array([1.5, -0.7, 0.0]), 1e-3
+    decay = math.exp(-FORSTER_K_D * OM_SUM * h / P.m)
+    for pos in ((0.0, 0.0, 0.0), (3.0, -2.0, 3.4)):
+        x = np.concatenate([pos, v0, (0.0, 0.0, 0.8), LEVEL])
+        after = rk4_step(drag, x, speeds, h)
+        np.testing.assert_allclose(after[3:6], v0 * decay, rtol=1e-9, atol=1e-12)
+        assert 1.0 - decay > 1e-4  # the drag is seen at this step
+
+
 @pytest.mark.parametrize("r", [-120.0, -3.0, 5.0, 250.0])
 def test_a_pure_yaw_rate_gives_a_yaw_torque_opposing_it(r):
     # the yaw damping -k_d L^2 r sum Omega_i, and no net force (opposite rotors equal)

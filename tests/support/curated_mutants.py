@@ -101,7 +101,7 @@ CURATED = (
            Replace('self._set("vel_hold", v)', 'self._set("vel_hold", -v)', "self vel sq"),
            (f"{R}::test_the_held_velocity_enters_the_prediction_with_its_sign",)),
     Mutant("preset_leaves_the_gyro_range_off",
-           "quadftc_pyomo.spec.presets:PresetOrWord.missing",
+           "quadftc_pyomo.spec.presets:_FromPreset.missing",
            Replace("value if found else default", "default", "self c key default ctx"),
            (f"{R}::test_the_realistic_preset_switches_the_terms_and_the_gyro_range_on",)),
     Mutant("fdi_option_ignored", "quadftc_pyomo.control.fdi:FDI.__init__",

@@ -121,7 +121,8 @@ def test_a_field_added_to_list_items_with_its_default_keeps_every_hash(monkeypat
         out[("faults",)] = {**out[("faults",)], "kind": "stuck"}
         return out
 
-    monkeypatch.setattr(canon, "_item_defaults", with_kind)
+    # where the pruning looks the name up (its module's globals, wherever it lives)
+    monkeypatch.setitem(canon._prune_items.__globals__, "_item_defaults", with_kind)
     old = _resolved()
     new = copy.deepcopy(old)
     new["faults"][0]["kind"] = "stuck"

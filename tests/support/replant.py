@@ -84,7 +84,10 @@ class _Rename(ast.NodeTransformer):
 
 
 def _rename_keyword_calls(tree: Path, func: str, old: str, new: str) -> int:
-    """``func(..., old=...)`` and ``x.func(..., old=...)`` become ``new=`` everywhere."""
+    """``func(..., old=...)`` and ``x.func(..., old=...)`` become ``new=`` everywhere.
+
+    Not in ``x.__dict__.update(old=...)``: those keywords are attribute names (a method
+    named ``update`` is a target)."""
     n = 0
     for path in list(tree.joinpath("quadftc_pyomo").rglob("*.py")) + list(
             tree.joinpath("tests").rglob("*.py")) + list(tree.joinpath("examples").rglob("*.py")):
@@ -97,6 +100,9 @@ def _rename_keyword_calls(tree: Path, func: str, old: str, new: str) -> int:
                 continue
             name = getattr(node.func, "id", None) or getattr(node.func, "attr", None)
             if name != func:
+                continue
+            owner = getattr(node.func, "value", None)  # x.__dict__.update(t=...): attributes
+            if isinstance(owner, ast.Attribute) and owner.attr == "__dict__":
                 continue
             for kw in node.keywords:
                 if kw.arg == old:

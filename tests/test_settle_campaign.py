@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pytest
 
 from quadftc_pyomo.studies.campaign import store as store_mod
@@ -146,3 +147,23 @@ def test_a_plant_axis_naming_the_realistic_preset_switches_its_terms_and_gyro_ra
     assert real["vehicle"]["rotor_drag"] and real["vehicle"]["induced_inflow"]
     assert real["vehicle"]["rotor_gyro"] and abs(real["noise"]["gyro_range"] - 34.9066) < 1e-3
     assert not by["nodrag"]["vehicle"]["rotor_drag"] and by["nodrag"]["vehicle"]["rotor_gyro"]
+
+
+def test_the_edge_rows_are_where_the_verdict_or_class_changes_in_alpha_per_plant():
+    from quadftc_pyomo.studies.campaign.checks import _per_plant, edges, worst_spin
+
+    rows = []
+    for plant, verdicts in (("paper", "LLLKKK"), ("realistic", "BBBBBB")):
+        for i, v in enumerate(verdicts):
+            rows.append({"hash": f"{plant}{i}", "case.plant": plant, "rotor": 1, "t_fault": 1.1,
+                         "baseline": "paper", "alpha": 0.1 * i, "outcome": "ok", "verdict": v,
+                         "fault_class": "recoverable" if i < 5 else "beyond range",
+                         "max_yaw_rate_rad_s": float(i if plant == "paper" else 100 + i)})
+    df = pd.DataFrame(rows)
+    # paper: L|K between alpha 0.2 and 0.3; realistic: class edge between 0.4 and 0.5
+    assert edges(df, 10) == ["paper2", "paper3", "paper4", "paper5", "realistic4", "realistic5"]
+    assert edges(df[df["case.plant"] == "paper"].assign(fault_class="r"), 10) == \
+        ["paper2", "paper3"]
+    assert len(edges(df, 3)) == 3 and edges(df, 0) == []
+    # per plant: the worst spin of each plant, not the two fastest of the realistic one
+    assert _per_plant(df, worst_spin, 1) == ["paper5", "realistic5"]

@@ -2,16 +2,17 @@
 
 A verdict must not hang on the settle rule or on the integration:
 
-* **tolerance halved**: a sample of rows (the worst-spin rows and the rows nearest the
-  analytic feasibility boundary, :mod:`.analysis`) re-run with ``settle.tol / 2`` must keep
-  their verdict;
-* **step halved**: the worst-spin rows re-run at twice the plant rate (``rates.plant_hz``)
-  must keep their verdict and their tracking RMS after the fault within :data:`RMS_TOL`.
+* **tolerance halved**: a sample of rows (the worst-spin rows, the rows nearest the
+  analytic feasibility boundary, :mod:`.analysis`, and rows at a verdict or class edge in
+  alpha, each per plant) re-run with ``settle.tol / 2`` must keep their verdict;
+* **step halved**: the worst-spin rows (per plant) re-run at twice the plant rate
+  (``rates.plant_hz``) must keep their verdict and their tracking RMS after the fault
+  within :data:`RMS_TOL`.
 
 Run (after the campaign)::
 
     python -m quadftc_pyomo.studies.campaign.checks campaigns/stuck_grid.yaml \\
-        --out results/campaigns/stuck_grid [--spin 4] [--boundary 4]
+        --out results/campaigns/stuck_grid [--spin 3] [--boundary 2] [--edges 6]
 
 It prints one line per re-run and exits 1 if a verdict changed or an RMS moved by more
 than :data:`RMS_TOL` (2 on bad input).
@@ -96,6 +97,40 @@ def boundary(rows: pd.DataFrame, n: int) -> list[str]:
     return df.assign(_g=gap).sort_values("_g")["hash"].head(n).tolist()
 
 
+EDGE_KEYS = ("case.plant", "rotor", "t_fault", "baseline")
+"""A row's neighbours in alpha share these (those the rows have)."""
+
+
+def edges(rows: pd.DataFrame, n: int) -> list[str]:
+    """Hashes of ``n`` rows at a verdict edge: rows whose neighbour in alpha (the next or
+    previous stuck value of the same plant, rotor, fault time and baseline) has another
+    verdict, or whose analysis class differs from a neighbour's; spread evenly over them
+    in (plant, fault time, baseline, rotor, alpha) order."""
+    if n <= 0 or not len(rows) or "verdict" not in rows:
+        return []
+    keys = [k for k in EDGE_KEYS if k in rows]
+    df = rows[rows["outcome"] != "error"].sort_values([*keys, "alpha"])
+    cols = ["verdict"] + (["fault_class"] if "fault_class" in df else [])
+    edge = pd.Series(False, index=df.index)
+    for _, g in df.groupby(keys, sort=False) if keys else [(None, df)]:
+        v = g[cols].astype(str)
+        prev = (v != v.shift(1)).any(axis=1) & v.shift(1).notna().all(axis=1)
+        nxt = (v != v.shift(-1)).any(axis=1) & v.shift(-1).notna().all(axis=1)
+        edge.loc[g.index] = (prev | nxt).to_numpy()
+    at = df[edge]
+    if len(at) <= n:
+        return at["hash"].tolist()
+    pick = sorted({round(i * (len(at) - 1) / (n - 1)) for i in range(n)}) if n > 1 else [0]
+    return at["hash"].iloc[pick].tolist()
+
+
+def _per_plant(rows: pd.DataFrame, pick, n: int) -> list[str]:
+    """``pick(rows, n)`` within each plant (``case.plant``), so every plant is sampled."""
+    if "case.plant" not in rows or rows["case.plant"].isna().all():
+        return pick(rows, n)
+    return [h for _, g in rows.groupby("case.plant", sort=True) for h in pick(g, n)]
+
+
 def halved(scenario: dict, what: str) -> dict:
     """The scenario with its settle tolerance (``half tol``) or plant step (``half step``)
     halved."""
@@ -108,14 +143,15 @@ def halved(scenario: dict, what: str) -> dict:
 
 
 def recheck(rows: pd.DataFrame, scenarios: dict[str, dict], spin: int = 4,
-            near: int = 4) -> list[Recheck]:  # fmt: skip
-    """Re-run the sample: tolerance halved on the worst-spin and boundary rows, step
-    halved on the worst-spin rows."""
+            near: int = 4, edge: int = 0) -> list[Recheck]:  # fmt: skip
+    """Re-run the sample: tolerance halved on the worst-spin, feasibility-boundary and
+    verdict-edge rows, step halved on the worst-spin rows; each pick made per plant."""
     from .worker import run_case
 
     by_hash = rows.set_index("hash")
-    spun = worst_spin(rows, spin)
-    sample = list(dict.fromkeys(spun + boundary(rows, near)))
+    spun = _per_plant(rows, worst_spin, spin)
+    sample = list(dict.fromkeys(spun + _per_plant(rows, boundary, near)
+                                + _per_plant(rows, edges, edge)))
     jobs = [(h, "half tol") for h in sample] + [(h, "half step") for h in spun]
     out = []
     for h, what in jobs:
@@ -140,9 +176,11 @@ def main(argv: list[str] | None = None) -> int:
                                 description=__doc__.splitlines()[0])
     p.add_argument("campaign")
     p.add_argument("--out", required=True, help="the campaign folder (its rows.jsonl)")
-    p.add_argument("--spin", type=int, default=4, help="worst-spin rows (default 4)")
-    p.add_argument("--boundary", type=int, default=4, help="rows nearest the feasibility "
-                                                           "boundary (default 4)")
+    p.add_argument("--spin", type=int, default=3, help="worst-spin rows per plant (default 3)")
+    p.add_argument("--boundary", type=int, default=2, help="rows nearest the feasibility "
+                                                           "boundary, per plant (default 2)")
+    p.add_argument("--edges", type=int, default=6, help="rows at a verdict or class edge in "
+                                                        "alpha, per plant (default 6)")
     a = p.parse_args(argv)
     try:
         campaign = load_campaign(a.campaign)
@@ -161,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     classes = classify(rows, scenarios)
     if classes is not None:
         rows = rows.merge(classes, on="hash", how="left")
-    results = recheck(rows, scenarios, a.spin, a.boundary)
+    results = recheck(rows, scenarios, a.spin, a.boundary, a.edges)
     for r in results:
         print(r.line())
     bad = sum(not r.ok for r in results)

@@ -1,5 +1,5 @@
 # The realistic plant's verdicts against each drag coefficient over x0.5 to x2
-# (issue 22; docs/rotor_drag.md "Sensitivity"): the paper's FTC on the realistic preset,
+# (docs/rotor_drag.md, "Sensitivity of the campaign verdicts"): the paper's FTC on the realistic preset,
 # each coefficient of physics/rotor_drag.py halved and doubled in turn, the others at
 # their values (k_d, k_z after Förster 2015; J_r an estimate). Rotor 1; alpha on a 0.2
 # grid plus 0.7 (inside [0.62, 0.71], the stuck values whose r* stays within the gyro's

@@ -321,3 +321,16 @@ def test_default_sets_not_run_yet_are_listed_not_read(tmp_path, monkeypatch):
                          plant="paper", skipped=skipped)
     text = page.read_text()
     assert "`later`: **not run yet**" in text and "held-out |" not in text
+
+
+def test_beyond_range_cases_are_scored_by_loss_of_control_too():
+    rows = [_row("paper", LOST, alpha=0.1), _row("oracle", BEYOND, alpha=0.1),  # holds
+            _row("paper", LOST, alpha=0.2), _row("oracle", LOST, alpha=0.2),
+            _row("paper", LOST, alpha=0.3), _row("oracle", KEPT, alpha=0.3),    # holds
+            _row("paper", BEYOND, alpha=0.4), _row("oracle", LOST, alpha=0.4),  # regression
+            _row("paper", UNSETTLED, alpha=0.5), _row("oracle", BEYOND, alpha=0.5)]
+    f = td.figures(_cases(rows), "paper", "oracle")
+    assert (f["ref_loses"], f["new_holds"], f["hold_regressions"]) == (3, 2, 1)
+    assert f["new_keeps"] == 1  # control kept only where the verdict says so
+    line = td.score_table(td.score(_cases(rows), "paper", "oracle"), "oracle", "paper")[2]
+    assert "| 3 | 2 = 67 % | 1 |" in line

@@ -243,7 +243,11 @@ def figures(cases: pd.DataFrame, ref: str = REFERENCE, new: str = NEW) -> dict:
         ``cases`` (both verdicts present), ``missing`` (a verdict absent: no row, or a
         crash), ``ref_lost``, ``new_keeps``, ``share`` (None without a lost case),
         ``regressions``, ``both_kept``, ``rms_delta_max_m`` / ``rms_delta_median_m``
-        (None without a case both keep), and per event column ``more_<col>`` (cases where
+        (None without a case both keep); beside them, for the cases beyond the sensor's
+        range (never control kept, docs/campaign.md): ``ref_loses`` (verdict loss of
+        control), ``new_holds`` (of those, ``new`` not lost: control kept or beyond the
+        sensor's range, the position within the loss bounds to the settle with the angles
+        measured) and ``hold_regressions`` (``ref`` not lost, ``new`` lost); and per event column ``more_<col>`` (cases where
         ``new`` has more) and ``compared_<col>`` (cases where both rows have the count).
     """
     v_ref, v_new = _col(cases, f"verdict:{ref}"), _col(cases, f"verdict:{new}")
@@ -252,12 +256,16 @@ def figures(cases: pd.DataFrame, ref: str = REFERENCE, new: str = NEW) -> dict:
     new_keeps = ref_lost & (v_new == KEPT)
     regress = both & (v_ref == KEPT) & (v_new != KEPT)
     kept = both & (v_ref == KEPT) & (v_new == KEPT)
+    holds = v_new.isin((KEPT, BEYOND))  # within the loss bounds to the settle, angles measured
+    ref_loses = both & (v_ref == LOST)
     delta = (pd.to_numeric(_col(cases, f"rms:{new}"), errors="coerce")
              - pd.to_numeric(_col(cases, f"rms:{ref}"), errors="coerce"))[kept].dropna()
     out = {"cases": int(both.sum()), "missing": int((~both).sum()),
            "ref_lost": int(ref_lost.sum()), "new_keeps": int(new_keeps.sum()),
            "share": float(new_keeps.sum() / ref_lost.sum()) if ref_lost.any() else None,
            "regressions": int(regress.sum()), "both_kept": int(kept.sum()),
+           "ref_loses": int(ref_loses.sum()), "new_holds": int((ref_loses & holds).sum()),
+           "hold_regressions": int((both & v_ref.isin((KEPT, BEYOND)) & (v_new == LOST)).sum()),
            "rms_delta_max_m": float(delta.max()) if len(delta) else None,
            "rms_delta_median_m": float(delta.median()) if len(delta) else None}
     for col, _ in EVENTS:
@@ -495,6 +503,10 @@ def _pct(k: int, n: int) -> str:
     return f"{k} of {n}" + (f" ({100.0 * k / n:.0f} %)" if n else "")
 
 
+def _share(k: int, n: int) -> str:
+    return f" = {100 * k / n:.0f} %" if n else ""
+
+
 def _cm(v) -> str:
     return f"{100.0 * v:+.2f}" if _given(v) else "-"
 
@@ -510,8 +522,9 @@ def score_table(scores: pd.DataFrame, new: str, ref: str) -> list[str]:
     events = " | ".join(f"more {label} than {ref}" for _, label in EVENTS)
     lines = [f"| set | plant | cases | {ref} not kept | {new} keeps of those | {ref} keeps, "
              f"{new} not | both keep | RMS {new} - {ref} max / median [cm] | {events} | "
+             f"{ref} loses control | {new} not lost of those | {ref} not lost, {new} lost | "
              f"no verdict | targets: share / none lost / RMS / events |",
-             "|" + " --- |" * (9 + len(EVENTS))]
+             "|" + " --- |" * (12 + len(EVENTS))]
     for _, s in scores.iterrows():
         t = targets_met(s.to_dict())
         ev = " | ".join(f"{s[f'more_{c}']} of {s[f'compared_{c}']}" if s[f"compared_{c}"]
@@ -524,7 +537,8 @@ def score_table(scores: pd.DataFrame, new: str, ref: str) -> list[str]:
             f"{s['ref_lost']} | "
             f"{s['new_keeps']}{share} | {s['regressions']} | {s['both_kept']} | "
             f"{_cm(s['rms_delta_max_m'])} / {_cm(s['rms_delta_median_m'])} | {ev} | "
-            f"{s['missing']} | {marks} |")
+            f"{s['ref_loses']} | {s['new_holds']}{_share(s['new_holds'], s['ref_loses'])} | "
+            f"{s['hold_regressions']} | {s['missing']} | {marks} |")
     return lines
 
 

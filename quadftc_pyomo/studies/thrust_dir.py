@@ -248,7 +248,8 @@ def figures(cases: pd.DataFrame, ref: str = REFERENCE, new: str = NEW) -> dict:
         control), ``new_holds`` (of those, ``new`` not lost: control kept or beyond the
         sensor's range, the position within the loss bounds to the settle with the angles
         measured) and ``hold_regressions`` (``ref`` not lost, ``new`` lost); and per event
-        column ``more_<col>`` (cases where ``new`` has more) and ``compared_<col>`` (cases where both rows have the count).
+        column ``more_<col>`` (cases where ``new`` has more) and ``compared_<col>`` (cases
+        where both rows have the count).
     """
     v_ref, v_new = _col(cases, f"verdict:{ref}"), _col(cases, f"verdict:{new}")
     both = v_ref.notna() & v_new.notna()

@@ -2,8 +2,8 @@
 # quadftc_pyomo/studies/family.py (do not edit; tests/test_thrust_dir_eval.py checks it).
 # Held-out set of the thrust-direction FTC, RUN ONLY AFTER ITS PARAMETERS ARE FROZEN:
 # the family of plausible paper flights of docs/claims.md (42 members) with the paper's two
-# fault events (rotor 4 held at 2.5 s, 0.68 at 3 s), paper vs thrust_dir, realistic plant.
-# 42 trajectories x 2 baselines = 84 cases.
+# fault events (rotor 4 held at 2.5 s, 0.68 at 3 s), paper vs thrust_dir, realistic plant,
+# both on the SQP path. 42 trajectories x 2 baselines = 84 cases.
 name: thrust_dir_heldout_family
 description: 'Held-out set: the family of plausible paper flights of docs/claims.md (studies/family.py,
   the claims sweeps'' grid) with the paper''s two fault events, the paper''s FTC and the thrust-direction
@@ -16,6 +16,11 @@ settle:
   max_after_fault_s: 8.0
 timeout_s: 900
 axes:
+  plant:
+    realistic:
+      vehicle.physics: realistic
+  controller.solver:
+  - sqp
   trajectory:
     a0_h0_climb:
       kind: steps
@@ -1020,6 +1025,3 @@ axes:
   baseline:
   - paper
   - thrust_dir
-  plant:
-    realistic:
-      vehicle.physics: realistic

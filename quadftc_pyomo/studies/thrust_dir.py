@@ -660,9 +660,10 @@ def family_campaign() -> dict:
         "duration_after_fault": 1.5,
         "settle": {"tol": 0.02, "over_s": 1.0, "max_after_fault_s": 8.0},
         "timeout_s": 900,
-        "axes": {"trajectory": trajectory_axis(family_grid()),
-                 "baseline": [REFERENCE, NEW],
-                 "plant": {"realistic": {"vehicle.physics": "realistic"}}},
+        "axes": {"plant": {"realistic": {"vehicle.physics": "realistic"}},
+                 "controller.solver": ["sqp"],  # both on the new FTC's path (500 Hz)
+                 "trajectory": trajectory_axis(family_grid()),
+                 "baseline": [REFERENCE, NEW]},  # the pair innermost: a cut store holds pairs
     }
 
 
@@ -671,8 +672,8 @@ FAMILY_HEADER = """\
 # quadftc_pyomo/studies/family.py (do not edit; tests/test_thrust_dir_eval.py checks it).
 # Held-out set of the thrust-direction FTC, RUN ONLY AFTER ITS PARAMETERS ARE FROZEN:
 # the family of plausible paper flights of docs/claims.md (42 members) with the paper's two
-# fault events (rotor 4 held at 2.5 s, 0.68 at 3 s), paper vs thrust_dir, realistic plant.
-# 42 trajectories x 2 baselines = 84 cases.
+# fault events (rotor 4 held at 2.5 s, 0.68 at 3 s), paper vs thrust_dir, realistic plant,
+# both on the SQP path. 42 trajectories x 2 baselines = 84 cases.
 """
 
 

@@ -198,3 +198,27 @@ def test_per_case_lists_each_cases_verdict_per_variant():
     assert per_case(rows.drop(columns="case.variant"), "variant") is None
     many = pd.concat([rows.assign(alpha=rows["alpha"] + k) for k in range(40)])
     assert per_case(many.assign(index=range(len(many))), "variant") is None  # 80 cases
+
+
+def test_per_case_of_a_long_axis_is_one_line_per_value():
+    names = [f"traj{i}" for i in range(20)]
+    rows = pd.DataFrame([{"index": 2 * i + k, "rotor": 4, "alpha": "hold", "t_fault": 2.5,
+                          "baseline": b, "case.trajectory": n, "verdict": KEPT if k else LOST}
+                         for i, n in enumerate(names) for k, b in enumerate(("paper", "new"))])
+    t = per_case(rows, "trajectory")
+    assert list(t.columns)[0] == "trajectory" and set(t.columns[1:]) == {"paper", "new"}
+    assert t["trajectory"].tolist() == names and set(t["new"]) == {"K"}
+
+
+def test_a_family_with_hold_events_has_no_rotor_alpha_grid(tmp_path):
+    from quadftc_pyomo.studies.campaign.report import HEATMAPS, grid_rows, heatmap
+
+    rows = pd.DataFrame([{"rotor": 4, "alpha": a, "t_fault": 2.5, "baseline": "paper",
+                          "loss_of_control": False, "rms_after_fault_m": 0.01}
+                         for a in ("hold", 0.5, None)])
+    spec = next(s for s in HEATMAPS if s[0] == "rms_after_fault_m")
+    with pytest.raises(ValueError):  # what write_report no longer hands it
+        heatmap(rows, *spec, tmp_path / "h.png")
+    assert grid_rows(rows)["alpha"].tolist() == [0.5]
+    assert heatmap(grid_rows(rows), *spec, tmp_path / "h.png").exists()
+    assert grid_rows(rows.iloc[[0]]).empty  # only "hold": no heatmap at all

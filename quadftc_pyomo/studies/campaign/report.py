@@ -165,6 +165,11 @@ def baselines_plot(rows: pd.DataFrame, path: Path, plant: str | None = None) -> 
     return path
 
 
+def grid_rows(rows: pd.DataFrame) -> pd.DataFrame:
+    """The rows of a rotor x alpha heatmap: those with a numeric stuck value (not "hold")."""
+    return rows[pd.to_numeric(rows["alpha"], errors="coerce").notna()]
+
+
 def plants(rows: pd.DataFrame) -> pd.Series:
     """The plant label of each row: its ``case.plant``, else the paper's."""
     if "case.plant" not in rows:
@@ -380,8 +385,10 @@ def write_report(campaign, run, out: str | Path, cases: list | None = None) -> P
     for plant in names:  # one set per plant: a mean over two plants would describe neither
         sub = rows[plants(rows) == plant] if len(names) > 1 else rows
         tag = "_" + re.sub(r"[^A-Za-z0-9_-]", "_", plant) if len(names) > 1 else ""
-        figs += [heatmap(sub, *spec, out / f"heatmap_{spec[0]}{tag}.png", plant=plant)
-                 for spec in HEATMAPS if spec[0] in rows]
+        on_grid = grid_rows(sub)
+        if len(on_grid):  # a rotor x alpha grid: a trajectory family with "hold" has none
+            figs += [heatmap(on_grid, *spec, out / f"heatmap_{spec[0]}{tag}.png", plant=plant)
+                     for spec in HEATMAPS if spec[0] in rows]
         figs.append(baselines_plot(sub, out / f"baselines{tag}.png", plant=plant))
     spin_fig = spin_plot(rows, scenarios, out / "spin.png")
     if spin_fig is not None:
@@ -546,6 +553,11 @@ def per_case(rows: pd.DataFrame, axis: str) -> pd.DataFrame | None:
         return None
     values = list(dict.fromkeys(df.sort_values("index")[col].dropna()))
     table = df.pivot(index=keys, columns=col, values="_v").reindex(columns=values).fillna("")
+    if len(values) > max(len(table), 12):  # many values, few cases: one line per value
+        table = table.T
+        table.columns = [" ".join(map(str, c)) if isinstance(c, tuple) else str(c)
+                         for c in table.columns]
+        return table.rename_axis(col[len("case."):]).reset_index()
     table.columns = [str(c) for c in table.columns]
     return table.reset_index()
 

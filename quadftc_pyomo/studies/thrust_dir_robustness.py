@@ -287,8 +287,9 @@ def timing_section(timings: list[dict], refs: list[dict], machine: str) -> str:
     unit = float(np.mean([r["median_ms"] for r in refs]))
     unit99 = float(np.mean([r["p99_ms"] for r in refs]))
     lines = [MARKS["timing"][0], "", "## Real time", "",
-             f"Machine: {machine}; loaded by two other processes (two long campaigns on "
-             "its 2 cores) during the measurement: the times below are a loaded machine's.",
+             f"Machine: {machine}; load average (1 min) at the reference runs "
+             f"{min(r['load_1min'] for r in refs):.2f}-{max(r['load_1min'] for r in refs):.2f}"
+             " (above 1 on 2 cores: other work shared them while this was measured).",
              "", "Reference (the paper's nominal scenario, `python -m quadftc_pyomo run "
              "scenarios/nominal.yaml --solver sqp --no-figures --quiet` timed by "
              "`/usr/bin/time`, before and after the flights; its healthy NMPC (19), N_p = 5, "

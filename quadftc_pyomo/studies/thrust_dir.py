@@ -604,8 +604,8 @@ def _flight(cases: pd.DataFrame, out: Path, new: str, ref: str, do_rerun: bool, 
     what = (f"rotor {case['rotor']} stuck at alpha = {case['alpha']} at {case['t_fault']} s "
             f"({case['set']} set, trajectory {case['trajectory']}, {plant} plant)")
     lines = [f"{what}: {ref} `{case[f'verdict:{ref}']}` (case {case[f'hash:{ref}']} of "
-             f"`{case[f'source:{ref}']}`), {new} `{case[f'verdict:{new}']}` (case "
-             f"{case[f'hash:{new}']} of `{case[f'source:{new}']}`)."]
+             f"`{_shown(case[f'source:{ref}'])}`), {new} `{case[f'verdict:{new}']}` (case "
+             f"{case[f'hash:{new}']} of `{_shown(case[f'source:{new}'])}`)."]
     if not do_rerun:
         return None, lines + ["", "Not re-run (`--no-rerun`)."]
     folders = {b: rerun(case, b, out) for b in (ref, new)}
@@ -613,7 +613,7 @@ def _flight(cases: pd.DataFrame, out: Path, new: str, ref: str, do_rerun: bool, 
     t0 = float(case["t_fault"])
     for b, d in flights.items():
         after = d[d["t"] >= t0]
-        lines.append(f"- {b}: run folder `{folders[b]}`; thrust-direction error after the "
+        lines.append(f"- {b}: run folder `{_shown(folders[b])}`; thrust-direction error after the "
                      f"fault: median {after['error_deg'].median():.1f} deg, max "
                      f"{after['error_deg'].max():.1f} deg; {_events_text(folders[b])}")
     lines += ["", "n = R e_z of (2) from log.csv's phi, theta, psi; n_ref: the FL law (17) "

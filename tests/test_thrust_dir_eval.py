@@ -334,3 +334,15 @@ def test_beyond_range_cases_are_scored_by_loss_of_control_too():
     assert f["new_keeps"] == 1  # control kept only where the verdict says so
     line = td.score_table(td.score(_cases(rows), "paper", "oracle"), "oracle", "paper")[2]
     assert "| 3 | 2 = 67 % | 1 |" in line
+
+
+def test_the_figure_of_a_family_set_with_hold_events_has_no_grid_cells(tmp_path):
+    rows = [_row(b, KEPT, rotor=4, alpha="hold", t_fault=2.5) for b in ("paper", "oracle")]
+    rows += [_row(b, LOST, rotor=4, alpha=0.5, t_fault=2.5) for b in ("paper", "oracle")]
+    frame = td.annotate(pd.DataFrame(rows), "held-out", "x.yaml")
+    path = td.write_figure(frame, tmp_path / "f.png", None, plant="realistic",
+                           panels=("paper", "oracle"))
+    assert path.stat().st_size > 5_000  # the hold rows are left out, not a ValueError
+    only_hold = td.annotate(pd.DataFrame(rows[:2]), "held-out", "x.yaml")
+    assert td.write_figure(only_hold, tmp_path / "g.png", None, plant="realistic",
+                           panels=("paper", "oracle")).exists()

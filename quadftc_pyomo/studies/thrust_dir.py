@@ -480,6 +480,9 @@ def write_figure(rows: pd.DataFrame, path: Path, flight: dict | None, plant: str
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .campaign.report import grid_rows
+
+    rows = grid_rows(rows)  # a rotor x alpha grid: the family's "hold" events are not cells
     n_times = max(1, rows.loc[rows["_plant"] == plant, "t_fault"].nunique())
     extra = 1 if flight else 0
     fig = plt.figure(figsize=(3.2 * len(panels), 1.9 * n_times + 3.2 * extra + 0.8))

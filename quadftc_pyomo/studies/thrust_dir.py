@@ -503,10 +503,6 @@ def write_figure(rows: pd.DataFrame, path: Path, flight: dict | None, plant: str
 
 
 # ------------------------------------------------------------------ the page
-def _pct(k: int, n: int) -> str:
-    return f"{k} of {n}" + (f" ({100.0 * k / n:.0f} %)" if n else "")
-
-
 def _share(k: int, n: int) -> str:
     return f" = {100 * k / n:.0f} %" if n else ""
 
@@ -533,7 +529,7 @@ def score_table(scores: pd.DataFrame, new: str, ref: str) -> list[str]:
         t = targets_met(s.to_dict())
         ev = " | ".join(f"{s[f'more_{c}']} of {s[f'compared_{c}']}" if s[f"compared_{c}"]
                         else "no counts" for c, _ in EVENTS)
-        share = f" = {100 * s['share']:.0f} %" if _given(s["share"]) else ""
+        share = _share(s["new_keeps"], s["ref_lost"])
         marks = ("no target: " if s["plant"] == PAPER_PLANT else "") + " / ".join(
             _mark(t[k]) for k in ("share", "regressions", "rms", "events"))
         lines.append(
